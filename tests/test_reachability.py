@@ -12,7 +12,7 @@ from hypothesis import strategies as st
 from planmpc.planning.constraints import build_constraints
 from planmpc.planning.grid import build_grid
 from planmpc.planning.pieces import build_pieces
-from planmpc.planning.reachability import IntervalModel, interval_excess, min_affine_scan, solve_fast
+from planmpc.planning.reachability import IntervalModel, _Evaluator, interval_excess, min_affine_scan, solve_fast
 from planmpc.planning.result import PlanStatus
 from planmpc.surface import Patch, Surface
 
@@ -108,3 +108,28 @@ def test_combined_interval_is_every_constraints_intersection(problem, seed):
     assert np.array_equal(got.empty, empty)
     np.testing.assert_allclose(got.lo[~empty], lo[~empty], rtol=0, atol=1e-9)
     np.testing.assert_allclose(got.hi[~empty], hi[~empty], rtol=0, atol=1e-9)
+
+
+@given(problem=slippery_problems(), seed=st.integers(0, 10_000), side=st.sampled_from(["lower", "upper"]))
+@settings(max_examples=25)
+def test_cached_check_equals_the_full_evaluation_inside_its_range(problem, seed, side):
+    # The solver's last check reuses the cache and locates only the ends inside [a_min, a_max]: clipped
+    # to that range, its ends must be a full evaluation's.
+    pieces = build_pieces(problem)
+    constraints = build_constraints(problem, pieces)
+    model = IntervalModel(build_grid(pieces, max(80, len(pieces))), constraints)
+    rng = np.random.default_rng(seed)
+    cap = np.minimum(model.piece_caps()[model.grid.piece], 6.0)
+    cap = np.append(cap, cap[-1])
+    b1 = rng.uniform(0.0, 1.0, model.grid.n + 1) * cap
+    b2 = np.where(rng.random(len(b1)) < 0.5, b1, rng.uniform(0.0, 1.0, len(b1)) * cap)
+    evaluator = _Evaluator(model, side)
+    evaluator(b1)
+    full = model.combined(b2[model.q_node], model.q_piece, side)
+    a_min = rng.uniform(-3.0, 1.0, model.n_queries)
+    a_max = a_min + rng.uniform(0.0, 3.0, model.n_queries)
+    got = evaluator.check(b2, a_min, a_max)
+    for name in ("lo", "hi"):
+        want = np.clip(getattr(full, name), a_min, a_max)
+        np.testing.assert_allclose(np.clip(getattr(got, name), a_min, a_max), want, rtol=0, atol=1e-9)
+    assert np.array_equal(evaluator.b, np.maximum(b1[model.q_node], 0.0))  # the check left the cache alone

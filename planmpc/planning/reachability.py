@@ -288,24 +288,43 @@ class _Evaluator:
         self.evaluations = 0
 
     def __call__(self, b_nodes: FloatArray) -> AccelInterval:
+        """The intervals at the queries for node squared speeds ``b_nodes`` (N + 1,); cached."""
+        value, b = self._evaluate(b_nodes)
+        self.value, self.b = value, b
+        return value
+
+    def check(self, b_nodes: FloatArray, a_min: FloatArray, a_max: FloatArray) -> AccelInterval:
+        """The intervals where they matter to accelerations in [a_min, a_max] (Q,); not cached.
+
+        Where b changed, an end that is outside [a_min, a_max] may come back as
+        that bound instead of its value (:meth:`IntervalModel.combined` with
+        ``within``): enough to tell whether those accelerations are admissible,
+        and most such ends need no search.
+        """
+        return self._evaluate(b_nodes, (a_min, a_max))[0]
+
+    def _evaluate(
+        self, b_nodes: FloatArray, within: tuple[FloatArray, FloatArray] | None = None
+    ) -> tuple[AccelInterval, FloatArray]:
         m = self.model
         b = np.maximum(b_nodes[m.q_node], 0.0)
         changed = ~(b == self.b)
-        if self.value is None or np.all(changed):
-            self.value = m.combined(b, m.q_piece, self.side)
-        elif np.any(changed):
-            i = np.flatnonzero(changed)
-            v = self.value
-            db = b[i] - self.b[i]
-            with np.errstate(invalid="ignore"):
-                near = (v.lo[i] + v.dlo[i] * db, v.hi[i] + v.dhi[i] * db)  # nan from infinite ends: no estimate
-            part = m.combined(b[i], m.q_piece[i], self.side, near=near)
-            lo, hi, dlo, dhi = v.lo.copy(), v.hi.copy(), v.dlo.copy(), v.dhi.copy()
-            lo[i], hi[i], dlo[i], dhi[i] = part.lo, part.hi, part.dlo, part.dhi
-            self.value = AccelInterval(lo, hi, dlo, dhi)
-        self.b = b
         self.evaluations += 1
-        return self.value
+        if self.value is None or np.all(changed):
+            return m.combined(b, m.q_piece, self.side, within=within), b
+        if not np.any(changed):
+            return self.value, b
+        i = np.flatnonzero(changed)
+        v = self.value
+        db = b[i] - self.b[i]
+        with np.errstate(invalid="ignore"):
+            near = (v.lo[i] + v.dlo[i] * db, v.hi[i] + v.dhi[i] * db)  # nan from infinite ends: no estimate
+        part = m.combined(
+            b[i], m.q_piece[i], self.side, within=None if within is None else (within[0][i], within[1][i]), near=near
+        )
+        lo, hi, dlo, dhi = v.lo.copy(), v.hi.copy(), v.dlo.copy(), v.dhi.copy()
+        lo[i], hi[i], dlo[i], dhi[i] = part.lo, part.hi, part.dlo, part.dhi
+        return AccelInterval(lo, hi, dlo, dhi), b
 
 
 def _line(p: FloatArray, value: FloatArray, at: FloatArray, reverse: bool = False) -> tuple[FloatArray, FloatArray]:
@@ -463,10 +482,20 @@ def solve_fast(grid: Grid, constraints: Sequence[Constraint], b_start: float, b_
 def interval_excess(model: IntervalModel, b: FloatArray, evaluator: "_Evaluator | None" = None) -> float:
     """Largest amount (m/s^2) by which an interval's acceleration leaves A(b) at its two end nodes.
 
-    With an ``evaluator`` only its side is checked, reusing its cached evaluations.
+    With an ``evaluator`` only its side is checked, reusing its cached
+    evaluations; where b changed, only the ends that the accelerations at the
+    node could cross are located.
     """
-    iv = model.combined(b[model.q_node], model.q_piece) if evaluator is None else evaluator(b)
     a = (b[1:] - b[:-1]) / (2.0 * model.grid.ds)
+    if evaluator is None:
+        iv = model.combined(b[model.q_node], model.q_piece)
+    else:
+        a_min = np.full(model.n_queries, np.inf)
+        a_max = np.full(model.n_queries, -np.inf)
+        for q in (model.left, model.right):
+            a_min[q] = np.minimum(a_min[q], a)  # a query is the left node of one interval at most, and the right of one
+            a_max[q] = np.maximum(a_max[q], a)
+        iv = evaluator.check(b, a_min, a_max)
     out = 0.0
     for q in (model.left, model.right):
         out = max(out, float(np.max(np.maximum(iv.lo[q] - a, a - iv.hi[q]))))

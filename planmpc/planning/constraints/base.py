@@ -86,10 +86,11 @@ def linear_rows_interval(c: FloatArray, ca: FloatArray, cb: FloatArray) -> Accel
     with respect to b. A row with ca = 0 admits every a where c <= 0 and none
     elsewhere.
     """
-    with np.errstate(divide="ignore", invalid="ignore"):
-        root = -c / ca
-        slope = -cb / ca
     pos, neg = ca > 0, ca < 0
+    # A safe denominator rather than np.errstate, whose context costs more than this arithmetic.
+    den = np.where(pos | neg, ca, 1.0)
+    root = -c / den
+    slope = -cb / den
     hi_rows = np.where(pos, root, np.inf)
     lo_rows = np.where(neg, root, -np.inf)
     dead = (ca == 0) & (c > 0)

@@ -321,7 +321,7 @@ class FrictionCircles(PointConstraint):
                 with np.errstate(divide="ignore", invalid="ignore"):
                     s_end = -sign * slope_b / g_a
                 s_end = np.where(g_a < 0, s_end, -sign * _STEEP)
-                s_end = np.clip(np.nan_to_num(s_end, nan=-sign * _STEEP), -_STEEP, _STEEP)
+                s_end = np.clip(np.where(np.isnan(s_end), -sign * _STEEP, s_end), -_STEEP, _STEEP)
                 slope[i] = np.where(on_circle, s_end, np.where(free, 0.0, slope[i]))
                 bound[i] = np.where(free, sign * np.inf, end)
         lo = np.where(above, np.inf, lo)
@@ -372,17 +372,17 @@ class FrictionCircles(PointConstraint):
     def nlp_screen(
         self, a_lo: FloatArray, a_hi: FloatArray, b_hi: FloatArray, piece: IntArray
     ) -> tuple[NDArray[np.bool_], tuple[bool, ...]]:
-        # The set is convex: the box lies inside it when its four corners do.
+        # The set is convex: the box lies inside it when its corners do (b = 0 counted twice, see below).
         zero = np.zeros_like(b_hi)
         # b = 0 in both models: at standstill (exactly 0) and just rolling (the tiniest b > 0).
         roll = np.full_like(b_hi, np.finfo(float).tiny)
         corners = [(a_lo, zero), (a_hi, zero), (a_lo, roll), (a_hi, roll), (a_lo, b_hi), (a_hi, b_hi)]
-        inside = np.ones(len(piece), dtype=bool)
-        n_min = np.full((3, len(piece)), np.inf)
-        for a, b in corners:
-            inside &= self.contains(a, b, piece, _SCREEN_MARGIN)
-            z = self.z0[3:, piece] + self.za[3:, piece] * a + self.zb[3:, piece] * b
-            n_min = np.minimum(n_min, z)
+        # All corners in one evaluation, shape (6, M) after the reshape.
+        a = np.concatenate([np.broadcast_to(a_c, b_hi.shape) for a_c, _ in corners])
+        b = np.concatenate([b_c for _, b_c in corners])
+        at = np.tile(piece, len(corners))
+        inside = np.all(self.contains(a, b, at, _SCREEN_MARGIN).reshape(len(corners), -1), axis=0)
+        n_min = np.min((self.z0[3:, at] + self.za[3:, at] * a + self.zb[3:, at] * b).reshape(3, len(corners), -1), axis=1)
         need = ~inside
         # n_r, n_l >= 0 complete the squared circles; n_c >= 0 keeps the castor down.
         flags = (True, True, *(bool(np.any(need & (n < _SCREEN_MARGIN))) for n in n_min))

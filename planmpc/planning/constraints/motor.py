@@ -31,14 +31,16 @@ _SCREEN_MARGIN = 1e-6
 
 
 def _range_over_box(m: Affine, a_lo: FloatArray, a_hi: FloatArray, b_hi: FloatArray) -> tuple[FloatArray, FloatArray]:
-    """Smallest and largest q = c0 + ca a + cb b + cv sqrt(b) over a in [a_lo, a_hi], b in [0, b_hi]."""
-    a_part = np.stack([m.ca * a_lo, m.ca * a_hi])
+    """Smallest and largest q = c0 + ca a + cb b + cv sqrt(b) over a in [a_lo, a_hi], b in [0, b_hi].
+
+    The coefficients may have any shape that broadcasts with the bounds.
+    """
+    a_part = np.stack(np.broadcast_arrays(m.ca * a_lo, m.ca * a_hi))
     u_hi = np.sqrt(np.maximum(b_hi, 0.0))
     # In u = sqrt(b) the b part is the parabola cb u^2 + cv u on [0, u_hi]: ends and vertex.
-    with np.errstate(divide="ignore", invalid="ignore"):
-        u_v = np.where(m.cb != 0, -m.cv / (2.0 * m.cb), 0.0)
-    u_v = np.clip(np.nan_to_num(u_v), 0.0, u_hi)
-    u = np.stack([np.zeros_like(u_hi), u_hi, u_v])
+    curved = m.cb != 0
+    u_v = np.clip(np.where(curved, -m.cv / (2.0 * np.where(curved, m.cb, 1.0)), 0.0), 0.0, u_hi)
+    u = np.stack(np.broadcast_arrays(np.zeros_like(u_v), np.broadcast_to(u_hi, u_v.shape), u_v))
     b_part = m.cb * u * u + m.cv * u
     return m.c0 + a_part.min(axis=0) + b_part.min(axis=0), m.c0 + a_part.max(axis=0) + b_part.max(axis=0)
 
@@ -116,13 +118,16 @@ class _MotorLimit(PointConstraint):
         self, a_lo: FloatArray, a_hi: FloatArray, b_hi: FloatArray, piece: IntArray
     ) -> tuple[NDArray[np.bool_], tuple[bool, ...]]:
         k = 1.0 / self._limit()
-        need, flags = np.zeros(len(piece), dtype=bool), []
-        for m, c_up, c_lo in self._sides(piece):
-            up = _range_over_box(Affine(c_up, m.ca, m.cb, m.cv).scaled(k), a_lo, a_hi, b_hi)[1] > 1.0 - _SCREEN_MARGIN
-            lo = _range_over_box(Affine(c_lo, m.ca, m.cb, m.cv).scaled(k), a_lo, a_hi, b_hi)[0] < -1.0 + _SCREEN_MARGIN
-            need |= up | lo
-            flags += [bool(np.any(up)), bool(np.any(lo))]
-        return need, tuple(flags)
+        # Both wheels' upper and lower rows at once, in the order (up_r, lo_r, up_l, lo_l) on axis 0.
+        sides = self._sides(piece)
+        rows = Affine(
+            np.stack([c for _, c_up, c_lo in sides for c in (c_up, c_lo)]),
+            *(np.stack([getattr(m, name) for m, _, _ in sides for _ in (0, 1)]) for name in ("ca", "cb", "cv")),
+        ).scaled(k)
+        q_min, q_max = _range_over_box(rows, a_lo, a_hi, b_hi)
+        hit = np.stack([q_max[0] > 1.0 - _SCREEN_MARGIN, q_min[1] < -1.0 + _SCREEN_MARGIN,
+                        q_max[2] > 1.0 - _SCREEN_MARGIN, q_min[3] < -1.0 + _SCREEN_MARGIN])
+        return np.any(hit, axis=0), tuple(bool(np.any(h)) for h in hit)
 
 
 class MotorCurrent(_MotorLimit):
