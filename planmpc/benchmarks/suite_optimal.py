@@ -5,6 +5,8 @@ exact at the same N; exact at N = 500 under 150 ms; the optimal profile of
 ``compare`` (fast, default grid) under 100 ms on a bundled problem. Both
 solvers are timed on the same prebuilt setup (pieces, constraints, grid);
 the exact program is built before timing (its build time is in the note).
+Each timed solve does its own screening of the constraints (and the fast one
+builds its interval model), so neither is helped by work done for the other.
 """
 
 from __future__ import annotations
