@@ -125,8 +125,8 @@ class _MotorLimit(PointConstraint):
             *(np.stack([getattr(m, name) for m, _, _ in sides for _ in (0, 1)]) for name in ("ca", "cb", "cv")),
         ).scaled(k)
         q_min, q_max = _range_over_box(rows, a_lo, a_hi, b_hi)
-        hit = np.stack([q_max[0] > 1.0 - _SCREEN_MARGIN, q_min[1] < -1.0 + _SCREEN_MARGIN,
-                        q_max[2] > 1.0 - _SCREEN_MARGIN, q_min[3] < -1.0 + _SCREEN_MARGIN])
+        upper_rows = np.array([True, False, True, False])[:, None]
+        hit = np.where(upper_rows, q_max > 1.0 - _SCREEN_MARGIN, q_min < -1.0 + _SCREEN_MARGIN)
         return np.any(hit, axis=0), tuple(bool(np.any(h)) for h in hit)
 
 
