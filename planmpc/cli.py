@@ -29,6 +29,7 @@ COMMAND_MODULES = (
     "compare",
     "simulate",
     "experiment",
+    "sweep",
     "bench",
 )
 

@@ -4,15 +4,20 @@ The CasADi virtual machine evaluates the plant's period function in about
 110 us; compiled with gcc -O2 it takes about 11 us (measured on the project's
 2-core machine, 10 RK4 substeps). :func:`compiled` generates C code
 (``casadi.CodeGenerator``), hashes it, and loads ``<cache>/<name>-<hash>.so``
-with ``casadi.external``, compiling it first if it is not there (about 0.5 s).
+with ``casadi.external``, compiling it first if it is not there (under a
+second for the plant, about 10 s for the NMPC's linearisation).
 
 - Cache directory: ``$PLANMPC_CACHE_DIR``, else ``$XDG_CACHE_HOME/planmpc``,
   else ``~/.cache/planmpc``; a temporary directory when none is writable.
 - Compiler: ``$CC``, else ``gcc``, else ``cc``.
 - ``PLANMPC_NO_COMPILE=1``, a missing compiler or a failed compilation fall
   back to the uncompiled Function (same results, slower), with one warning.
-- Writes are atomic (compile to a temporary name, then rename), so parallel
-  processes can share the cache.
+- Many processes may share the cache at once (sweep workers): every file is
+  written under a temporary name and renamed into place, so a reader sees
+  either no library or a whole one. Each library has a checksum file beside it
+  (``<name>-<hash>.so.sha256``, written before the library is renamed into
+  place); a library whose bytes do not match it (truncated, overwritten, or
+  from a writer that died) is rebuilt, never loaded.
 """
 
 from __future__ import annotations
@@ -21,17 +26,28 @@ import hashlib
 import os
 import shutil
 import subprocess
+import sys
 import tempfile
 import warnings
 from pathlib import Path
-from typing import Any
+from typing import Any, Callable
 
 import casadi as ca
 
 #: Compiler flags.
 CFLAGS = ("-O2", "-shared", "-fPIC")
+#: Suffix of the checksum file beside each library.
+CHECKSUM_SUFFIX = ".sha256"
 
 _LOADED: dict[str, Any] = {}
+
+
+def _notify_stderr(message: str) -> None:
+    print(f"planmpc: {message}", file=sys.stderr, flush=True)
+
+
+#: Called with a one-line message before a function is compiled (None: silent).
+on_compile: Callable[[str], None] | None = _notify_stderr
 
 
 def cache_dir() -> Path:
@@ -59,6 +75,40 @@ def _compiler() -> str | None:
     return None
 
 
+def _sha256(file: Path) -> str:
+    return hashlib.sha256(file.read_bytes()).hexdigest()
+
+
+def is_valid_library(library: Path) -> bool:
+    """Whether ``library`` exists and its bytes match the checksum file beside it."""
+    checksum = library.with_name(library.name + CHECKSUM_SUFFIX)
+    try:
+        return checksum.read_text(encoding="ascii").strip() == _sha256(library)
+    except (OSError, UnicodeDecodeError):
+        return False
+
+
+def _write_atomically(target: Path, data: bytes) -> None:
+    fd, tmp = tempfile.mkstemp(dir=target.parent, prefix=f".{target.name}.")
+    try:
+        with os.fdopen(fd, "wb") as fh:
+            fh.write(data)
+        os.replace(tmp, target)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+
+
+def _build(compiler: str, source: Path, target: Path) -> None:
+    """Compile ``source`` into ``target`` (and its checksum), both renamed into place."""
+    partial = source.with_suffix(".so")
+    subprocess.run(
+        [compiler, *CFLAGS, "-o", str(partial), str(source), "-lm"], check=True, capture_output=True, timeout=300
+    )
+    _write_atomically(target.with_name(target.name + CHECKSUM_SUFFIX), (_sha256(partial) + "\n").encode("ascii"))
+    os.replace(partial, target)
+
+
 def compiled(fun: Any) -> Any:
     """``fun`` compiled to a shared library and loaded, or ``fun`` itself when compiling is not possible.
 
@@ -70,7 +120,7 @@ def compiled(fun: Any) -> Any:
         return _LOADED[fun.name()]
     compiler = _compiler()
     if compiler is None:
-        warnings.warn("no C compiler found: the plant runs uncompiled (about 10x slower)", RuntimeWarning, stacklevel=2)
+        warnings.warn("no C compiler found: the plant and the NMPC run uncompiled (about 10x slower)", RuntimeWarning, stacklevel=2)
         return fun
     name = fun.name()
     try:
@@ -79,18 +129,14 @@ def compiled(fun: Any) -> Any:
             gen = ca.CodeGenerator(f"{name}.c", {"with_header": False})
             gen.add(fun)
             gen.generate(tmp + os.sep)
-            source = Path(tmp, f"{name}.c").read_bytes()
+            source_file = Path(tmp, f"{name}.c")
+            source = source_file.read_bytes()
             digest = hashlib.sha256(source + ca.__version__.encode() + " ".join(CFLAGS).encode()).hexdigest()[:16]
             target = directory / f"{name}-{digest}.so"
-            if not target.exists():
-                partial = Path(tmp, f"{name}.so")
-                subprocess.run(
-                    [compiler, *CFLAGS, "-o", str(partial), str(Path(tmp, f"{name}.c")), "-lm"],
-                    check=True,
-                    capture_output=True,
-                    timeout=300,
-                )
-                os.replace(partial, target)
+            if not is_valid_library(target):
+                if on_compile is not None:
+                    on_compile(f"compiling {name} once (cached in {directory}) ...")
+                _build(compiler, source_file, target)
         loaded = ca.external(name, str(target))
         _LOADED[name] = loaded
         return loaded

@@ -1,0 +1,171 @@
+"""The summary of a sweep: per family and controller, the distribution of outcomes; per pair, who wins.
+
+Everything here is computed from the results lines alone (so a summary can be
+rebuilt from ``results.jsonl`` at any time) and is JSON-ready. Percentiles are
+numpy's linear interpolation over runs. For the NMPC timings the runs' own
+medians and 95th percentiles are summarised (their median and their 95th
+percentile over runs), since the lines keep each run's statistics, not every
+solve.
+"""
+
+from __future__ import annotations
+
+from collections import defaultdict
+from typing import Any, Iterable, Sequence
+
+import numpy as np
+
+#: Percentiles reported for every distribution.
+PERCENTILES = (("p50", 50.0), ("p90", 90.0), ("p99", 99.0))
+#: A controller "wins" a scenario when its max error is lower by more than this (m).
+WIN_MARGIN = 0.01
+
+
+def distribution(values: Sequence[float]) -> dict[str, float | None]:
+    """``p50``, ``p90``, ``p99`` and ``max`` of ``values`` (None for each when there are none)."""
+    arr = np.asarray([v for v in values if v is not None], dtype=float)
+    if arr.size == 0:
+        return {name: None for name, _ in PERCENTILES} | {"max": None}
+    out: dict[str, float | None] = {name: float(np.percentile(arr, q)) for name, q in PERCENTILES}
+    out["max"] = float(np.max(arr))
+    return out
+
+
+def _ok(record: dict[str, Any]) -> bool:
+    return record.get("result") is not None
+
+
+def controller_summary(records: Sequence[dict[str, Any]]) -> dict[str, Any]:
+    """The distribution of one controller's runs (of one family)."""
+    done = [r for r in records if _ok(r)]
+    res = [r["result"] for r in done]
+    mpc = [x["mpc"] for x in res if x["mpc"]["solves"] > 0]
+    return {
+        "runs": len(records),
+        "errors": len(records) - len(done),
+        "completed_rate": (sum(1 for x in res if x["completed"]) / len(records)) if records else None,
+        "max_error": distribution([x["error"]["max"] for x in res]),
+        "excess": distribution([r["excess"] for r in done if r.get("excess") is not None]),
+        "rms_error": distribution([x["error"]["rms"] for x in res]),
+        "final_error": distribution([x["error"]["final"] for x in res]),
+        "mpc": {
+            "runs": len(mpc),
+            "median_ms": float(np.median([m["median_ms"] for m in mpc])) if mpc else None,
+            "p95_ms": float(np.percentile([m["p95_ms"] for m in mpc], 95)) if mpc else None,
+            "max_ms": float(max(m["max_ms"] for m in mpc)) if mpc else None,
+            "failures": int(sum(m["failures"] for m in mpc)),
+            "fallbacks": int(sum(m["fallbacks"] for m in mpc)),
+            "runs_with_failures": int(sum(1 for m in mpc if m["failures"] > 0)),
+        },
+    }
+
+
+def pair_wins(records: Sequence[dict[str, Any]], controllers: Sequence[str]) -> list[dict[str, Any]]:
+    """For each pair (a, b): the share of (scenario, seed) cases where each has the lower max error by > 1 cm."""
+    by_case: dict[tuple[str, int], dict[str, float]] = defaultdict(dict)
+    for r in records:
+        if _ok(r):
+            by_case[(r["problem"], int(r["seed"]))][r["controller"]] = r["result"]["error"]["max"]
+    out = []
+    for i, a in enumerate(controllers):
+        for b in controllers[i + 1 :]:
+            pairs = [(c[a], c[b]) for c in by_case.values() if a in c and b in c]
+            n = len(pairs)
+            a_wins = sum(1 for ea, eb in pairs if ea < eb - WIN_MARGIN)
+            b_wins = sum(1 for ea, eb in pairs if eb < ea - WIN_MARGIN)
+            out.append({
+                "a": a,
+                "b": b,
+                "cases": n,
+                "a_wins": a_wins / n if n else None,
+                "b_wins": b_wins / n if n else None,
+                "ties": (n - a_wins - b_wins) / n if n else None,
+            })
+    return out
+
+
+def bound_summary(records: Iterable[dict[str, Any]]) -> dict[str, Any]:
+    """How many scenarios have a bound, its distribution, and failed bounds."""
+    per: dict[str, dict[str, Any]] = {}
+    for r in records:
+        per.setdefault(r["problem"], r)
+    values = [r["bound"] for r in per.values() if r.get("bound") is not None]
+    pm = [r["bound_pointmass"] for r in per.values() if r.get("bound_pointmass") is not None]
+    return {
+        "scenarios": len(per),
+        "with_bound": len(values),
+        "failed": sum(1 for r in per.values() if r.get("bound_status") == "failed"),
+        "bound": distribution(values),
+        "pointmass": distribution(pm),
+    }
+
+
+def summarise(records: Sequence[dict[str, Any]], controllers: Sequence[str], families: Sequence[str]) -> dict[str, Any]:
+    """The ``summary.json`` object: per family, per controller and per pair of controllers.
+
+    Parameters
+    ----------
+    records
+        The results lines of the requested runs.
+    controllers, families
+        Their order in the summary.
+    """
+    by_family: dict[str, list[dict[str, Any]]] = defaultdict(list)
+    for r in records:
+        by_family[r["family"]].append(r)
+    out: dict[str, Any] = {"controllers": list(controllers), "families": {}}
+    for fam in families:
+        rec = by_family.get(fam, [])
+        out["families"][fam] = {
+            "scenarios": len({r["problem"] for r in rec}),
+            "bounds": bound_summary(rec),
+            "controllers": {c: controller_summary([r for r in rec if r["controller"] == c]) for c in controllers},
+            "pairs": pair_wins(rec, controllers),
+        }
+    return out
+
+
+def _fmt(x: float | None, spec: str = ".3f") -> str:
+    return "" if x is None else format(x, spec)
+
+
+def summary_markdown(summary: dict[str, Any], command: str | None = None) -> str:
+    """``summary.md``: one table of outcomes and one of wins per family."""
+    lines = ["# Sweep summary", ""]
+    if command:
+        lines += [f"Reproduce: `{command}`", ""]
+    for fam, s in summary["families"].items():
+        b = s["bounds"]
+        lines += [
+            f"## {fam}",
+            "",
+            f"{s['scenarios']} scenarios; {b['with_bound']} with a clairvoyant bound (median "
+            f"{_fmt(b['bound']['p50'])} m, max {_fmt(b['bound']['max'])} m){'; ' + str(b['failed']) + ' bounds failed' if b['failed'] else ''}.",
+            "",
+            "| controller | runs | completed | max error p50 / p90 / p99 / max (m) | excess over bound p50 / p90 / max (m) "
+            "| RMS p50 / p90 (m) | final p50 / p90 (m) | MPC median / p95 ms | failures | fallbacks |",
+            "|---|---:|---:|---|---|---|---|---|---:|---:|",
+        ]
+        for c, cs in s["controllers"].items():
+            if not cs["runs"]:
+                continue
+            me, ex, rms, fin, mpc = cs["max_error"], cs["excess"], cs["rms_error"], cs["final_error"], cs["mpc"]
+            rate = cs["completed_rate"]
+            lines.append(
+                f"| {c} | {cs['runs']} | {_fmt(rate, '.1%') if rate is not None else ''} | "
+                f"{_fmt(me['p50'])} / {_fmt(me['p90'])} / {_fmt(me['p99'])} / {_fmt(me['max'])} | "
+                f"{_fmt(ex['p50'])} / {_fmt(ex['p90'])} / {_fmt(ex['max'])} | {_fmt(rms['p50'])} / {_fmt(rms['p90'])} | "
+                f"{_fmt(fin['p50'])} / {_fmt(fin['p90'])} | "
+                f"{_fmt(mpc['median_ms'], '.2f')}{' / ' + _fmt(mpc['p95_ms'], '.2f') if mpc['runs'] else ''} | "
+                f"{mpc['failures'] if mpc['runs'] else ''} | {mpc['fallbacks'] if mpc['runs'] else ''} |"
+            )
+        if s["pairs"]:
+            lines += ["", "| a | b | cases | a better by > 1 cm | b better by > 1 cm | within 1 cm |", "|---|---|---:|---:|---:|---:|"]
+            for p in s["pairs"]:
+                if p["cases"]:
+                    lines.append(
+                        f"| {p['a']} | {p['b']} | {p['cases']} | {_fmt(p['a_wins'], '.1%')} | {_fmt(p['b_wins'], '.1%')} | "
+                        f"{_fmt(p['ties'], '.1%')} |"
+                    )
+        lines.append("")
+    return "\n".join(lines)
