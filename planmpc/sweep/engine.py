@@ -120,9 +120,11 @@ class DaskEngine:
         A ``distributed.Client`` the caller made (e.g. on a ``LocalCluster``); not closed by :meth:`close`.
     retries
         Times the scheduler re-runs a task whose worker died.
+    timeout
+        Seconds to wait for the scheduler.
     """
 
-    def __init__(self, address: str | None = None, *, client: Any = None, retries: int = 3) -> None:
+    def __init__(self, address: str | None = None, *, client: Any = None, retries: int = 3, timeout: float = 30.0) -> None:
         import distributed
 
         self._distributed = distributed
@@ -131,7 +133,7 @@ class DaskEngine:
             from ..errors import InputError
 
             try:
-                client = distributed.Client(address, timeout=30)
+                client = distributed.Client(address, timeout=timeout)
             except (OSError, TimeoutError, ValueError) as exc:
                 raise InputError(f"cannot connect to the Dask scheduler: {exc}", key="--scheduler") from None
         self.client = client
