@@ -1,0 +1,121 @@
+"""Course features that patches and loads are placed relative to: curves, straights, braking stretches.
+
+A *curve* is an arc section; consecutive arcs are separate curves. A
+*straight* is a line section. A curve's *braking stretch* is where the
+paper's heuristic profile (:func:`planmpc.planning.heuristic.plan_heuristic`)
+brakes into it: the decelerating end of the section before the curve,
+continued backwards through sections that decelerate over their whole length.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from ..geometry import Arc, Path
+from ..planning.result import VelocityPlan
+from .family import CurvePick
+
+#: Lengths below this (m) count as zero (a region of rounding-error length).
+_EPS = 1e-9
+
+
+@dataclass(frozen=True)
+class Feature:
+    """A section of the path as a place to put things.
+
+    Attributes
+    ----------
+    section : index of the section in the path
+    kind : "line" or "arc"
+    entry, exit : arc lengths of its start and end (m)
+    radius : arc radius (m), None for a line
+    """
+
+    section: int
+    kind: str
+    entry: float
+    exit: float
+    radius: float | None
+
+    @property
+    def length(self) -> float:
+        """Section length (m)."""
+        return self.exit - self.entry
+
+
+def features(path: Path) -> list[Feature]:
+    """Every section of ``path`` as a :class:`Feature`, in order."""
+    bounds = path.boundaries
+    out = []
+    for i, section in enumerate(path.sections):
+        radius = section.radius if isinstance(section, Arc) else None
+        out.append(Feature(i, "arc" if radius is not None else "line", float(bounds[i]), float(bounds[i + 1]), radius))
+    return out
+
+
+def curves(path: Path) -> list[Feature]:
+    """The arc sections of ``path``."""
+    return [f for f in features(path) if f.kind == "arc"]
+
+
+def straights(path: Path) -> list[Feature]:
+    """The line sections of ``path``."""
+    return [f for f in features(path) if f.kind == "line"]
+
+
+def pick_curve(candidates: list[Feature], pick: CurvePick, u: float) -> Feature:
+    """One of ``candidates`` (non-empty): ``u`` in [0, 1) chooses for "any"; ties go to the first."""
+    if pick == "any":
+        return candidates[min(int(u * len(candidates)), len(candidates) - 1)]
+    if pick == "first":
+        return candidates[0]
+    if pick == "last":
+        return candidates[-1]
+    radii = [c.radius for c in candidates]
+    index = int(np.argmin(radii)) if pick == "sharpest" else int(np.argmax(radii))
+    return candidates[index]
+
+
+def braking_stretch(plan: VelocityPlan, path: Path, section: int) -> tuple[float, float] | None:
+    """``(start, end)`` (m) where the heuristic profile brakes into ``section``; None if it does not.
+
+    ``end`` is the section's entry. The stretch is the decelerating end of
+    the previous section, continued backwards while a section decelerates over
+    its whole length and the one before it ends decelerating.
+    """
+    if section == 0:
+        return None
+    table = plan.sections
+    bounds = path.boundaries
+    j = section - 1
+    if table.d_decel[j] <= _EPS:
+        return None
+    while j > 0 and table.d_decel[j] >= table.length[j] - _EPS and table.d_decel[j - 1] > _EPS:
+        j -= 1
+    start = float(bounds[j + 1] - table.d_decel[j])
+    return max(start, 0.0), float(bounds[section])
+
+
+def describe_patch(path: Path, s_start: float, s_end: float) -> dict[str, Any]:
+    """The feature a given patch relates to, in the terms used for generated patches.
+
+    The first curve the patch overlaps; else the next curve after it; else
+    the last curve before it; else none (a path without arcs).
+
+    Returns
+    -------
+    dict
+        ``feature`` (section index or None), ``feature_kind`` ("arc" or None),
+        ``rel_s`` (s_start minus the curve's entry, m, or None), ``radius`` (m or None).
+    """
+    arcs = curves(path)
+    overlapping = [c for c in arcs if c.entry < s_end and c.exit > s_start]
+    ahead = [c for c in arcs if c.entry >= s_end]
+    behind = [c for c in arcs if c.exit <= s_start]
+    chosen = overlapping[0] if overlapping else ahead[0] if ahead else behind[-1] if behind else None
+    if chosen is None:
+        return {"feature": None, "feature_kind": None, "rel_s": None, "radius": None}
+    return {"feature": chosen.section, "feature_kind": "arc", "rel_s": s_start - chosen.entry, "radius": chosen.radius}
