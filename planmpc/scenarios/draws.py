@@ -18,9 +18,7 @@ from typing import Any, Sequence
 
 import numpy as np
 
-from .._tables import TableReader, _describe, check_number
-
-_MISSING = object()
+from .._tables import _MISSING, TableReader, _describe, check_number
 
 
 @dataclass(frozen=True)

@@ -23,7 +23,7 @@ from typing import TYPE_CHECKING, Any, Literal, Mapping, Union
 
 from .._tables import TableReader, _describe
 from ..errors import InputError
-from ..loader import PROBLEMS_DIR, read_toml, resolve_problem
+from ..loader import PROBLEMS_DIR, load_problem, read_toml, resolve_problem
 from .draws import Choice, IntRange, Range, read_choice, read_int_range, read_probability, read_range
 
 if TYPE_CHECKING:
@@ -403,6 +403,7 @@ def _course(t: TableReader, path: Path) -> CourseSpec:
                 file = resolve_problem(local if is_path else name)
             except InputError as exc:
                 raise InputError(exc.message, file=path, key=f"{t.key('files')}[{j}] ({name})") from None
+            load_problem(file)  # a bad problem file fails here, named as itself
             table = read_toml(file).get("path")
             if not isinstance(table, dict):
                 raise InputError(f"expected a problem file with a [path] table, got {file}", file=path, key=t.key("files"))

@@ -20,6 +20,8 @@ from .family import CurvePick
 
 #: Lengths below this (m) count as zero (a region of rounding-error length).
 _EPS = 1e-9
+#: Overlap (m) of a given patch and a curve below which they do not overlap.
+_MIN_OVERLAP = 1e-3
 
 
 @dataclass(frozen=True)
@@ -100,10 +102,12 @@ def braking_stretch(plan: VelocityPlan, path: Path, section: int) -> tuple[float
 
 
 def describe_patch(path: Path, s_start: float, s_end: float) -> dict[str, Any]:
-    """The feature a given patch relates to, in the terms used for generated patches.
+    """The curve a given patch relates to, in the terms used for generated patches.
 
-    The first curve the patch overlaps; else the next curve after it; else
-    the last curve before it; else none (a path without arcs).
+    The curve the patch overlaps most (the first on a tie; overlaps under
+    1 mm, rounding in hand-made files, do not count); else the nearest curve, by the
+    distance between the patch and the curve along the path (the curve ahead
+    on a tie); else none (a path without arcs).
 
     Returns
     -------
@@ -112,10 +116,14 @@ def describe_patch(path: Path, s_start: float, s_end: float) -> dict[str, Any]:
         ``rel_s`` (s_start minus the curve's entry, m, or None), ``radius`` (m or None).
     """
     arcs = curves(path)
-    overlapping = [c for c in arcs if c.entry < s_end and c.exit > s_start]
-    ahead = [c for c in arcs if c.entry >= s_end]
-    behind = [c for c in arcs if c.exit <= s_start]
-    chosen = overlapping[0] if overlapping else ahead[0] if ahead else behind[-1] if behind else None
-    if chosen is None:
+    if not arcs:
         return {"feature": None, "feature_kind": None, "rel_s": None, "radius": None}
+    overlap = [min(c.exit, s_end) - max(c.entry, s_start) for c in arcs]
+    best = int(np.argmax(overlap))
+
+    def distance(c: Feature) -> tuple[float, int]:
+        ahead = c.entry >= s_end
+        return (c.entry - s_end if ahead else s_start - c.exit), 0 if ahead else 1
+
+    chosen = arcs[best] if overlap[best] > _MIN_OVERLAP else min(arcs, key=distance)
     return {"feature": chosen.section, "feature_kind": "arc", "rel_s": s_start - chosen.entry, "radius": chosen.radius}
