@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import math
 import subprocess
 import sys
 import textwrap
@@ -428,3 +429,32 @@ def test_a_scenario_is_hashable_and_its_problem_cached():
 def test_negative_index_is_an_error():
     with pytest.raises(ValueError):
         load_family("loads").scenario(-1)
+
+
+def test_clearance_keeps_the_course_apart_from_itself(tmp_path):
+    # Random turns of up to 170 deg wind courses back onto themselves; clearance re-draws those.
+    body = """
+        count = 10
+        [[courses]]
+        kind = "line-arc"
+        curves = 4
+        radius = [0.5, 1.5]
+        turn_deg = [120.0, 170.0]
+        turns = "random"
+        line = [1.0, 3.0]
+        clearance = {clearance}
+        """
+    loose = family_from_text(tmp_path, body.format(clearance=0.0), "loose")
+    tight = family_from_text(tmp_path, body.format(clearance=1.0), "tight")
+
+    def closest(problem):
+        s = np.arange(0.0, problem.path.length, 0.02)
+        p = problem.path.at(s)
+        d = np.hypot(p.x[:, None] - p.x[None, :], p.y[:, None] - p.y[None, :])
+        far = s[None, :] > s[:, None] + math.pi
+        return float(d[far].min()) if far.any() else math.inf
+
+    assert min(closest(loose.scenario(i).problem) for i in range(20)) < 1.0  # the check has something to do
+    for i in range(20):
+        scenario = tight.scenario(i)
+        assert closest(scenario.problem) >= 1.0 - 0.05  # sampled every 0.1 m by the generator

@@ -75,6 +75,8 @@ class LineArcCourse:
     lead_in, lead_out : first and last line (m)
     arc_to_arc : probability that an arc follows the previous one without a line
     heading_deg : start heading (deg); the course starts at (0, 0)
+    clearance : a course whose parts more than pi * clearance apart along it
+        come within clearance (m) of each other is re-drawn; 0: no check
     """
 
     weight: float = 1.0
@@ -87,6 +89,7 @@ class LineArcCourse:
     lead_out: Range = Range(2.0, 4.0)
     arc_to_arc: float = 0.0
     heading_deg: Range = Range(0.0, 0.0)
+    clearance: float = 0.0
     kind: Literal["line-arc"] = field(default="line-arc", init=False)
 
 
@@ -104,6 +107,7 @@ class WaypointCourse:
     corner_radius : fillet radius of each corner (m); a draw whose fillets do
         not fit on their legs is re-drawn
     heading_deg : direction of the first leg (deg); the route starts at (0, 0)
+    clearance : as for :class:`LineArcCourse`
     """
 
     weight: float = 1.0
@@ -113,6 +117,7 @@ class WaypointCourse:
     turns: Choice = Choice(("random",))
     corner_radius: Range = Range(0.5, 1.5)
     heading_deg: Range = Range(0.0, 0.0)
+    clearance: float = 0.0
     kind: Literal["waypoints"] = field(default="waypoints", init=False)
 
 
@@ -375,6 +380,7 @@ def _course(t: TableReader, path: Path) -> CourseSpec:
             lead_out=read_range(t, "lead_out", d.lead_out, exclusive_minimum=0.0),
             arc_to_arc=read_probability(t, "arc_to_arc", d.arc_to_arc),
             heading_deg=read_range(t, "heading_deg", d.heading_deg),
+            clearance=t.number("clearance", d.clearance, nonnegative=True),
         )
     elif kind == "waypoints":
         d2 = WaypointCourse()
@@ -386,6 +392,7 @@ def _course(t: TableReader, path: Path) -> CourseSpec:
             turns=read_choice(t, "turns", TURN_MODES, d2.turns),
             corner_radius=read_range(t, "corner_radius", d2.corner_radius, exclusive_minimum=0.0),
             heading_deg=read_range(t, "heading_deg", d2.heading_deg),
+            clearance=t.number("clearance", d2.clearance, nonnegative=True),
         )
         _check_fillets_can_fit(t, course)
     else:

@@ -9,6 +9,7 @@ continued backwards through sections that decelerate over their whole length.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from typing import Any
 
@@ -99,6 +100,25 @@ def braking_stretch(plan: VelocityPlan, path: Path, section: int) -> tuple[float
         j -= 1
     start = float(bounds[j + 1] - table.d_decel[j])
     return max(start, 0.0), float(bounds[section])
+
+
+def self_clearance(path: Path, separation: float, spacing: float = 0.1) -> float:
+    """Least distance (m) between points of ``path`` more than ``separation`` (m) apart along it.
+
+    Sampled every ``spacing`` m at most (section ends included), so it is exact
+    to within about ``spacing / 2``; ``inf`` when no two points are that far apart.
+    """
+    s = path.sample(spacing)
+    points = path.at(s)
+    best = math.inf
+    step = 512  # rows per block: at most 512 x n distances at once
+    for a in range(0, len(s), step):
+        rows = slice(a, a + step)
+        far = s[None, :] > s[rows, None] + separation
+        if far.any():
+            d = np.hypot(points.x[None, :] - points.x[rows, None], points.y[None, :] - points.y[rows, None])
+            best = min(best, float(np.min(d[far])))
+    return best
 
 
 def describe_patch(path: Path, s_start: float, s_end: float) -> dict[str, Any]:

@@ -5,7 +5,8 @@ k = 0 and ``default_rng([seed, index, k])`` after it, so the same (family
 file, index) gives the same scenario in every process. An attempt is re-drawn
 when it gives no valid scenario (a waypoint route whose fillets do not fit, a
 nominal heuristic plan that is infeasible, a patch placement that fits no
-feature, a load that puts the CoG off the wheelbase); after
+feature, a load that puts the CoG off the wheelbase, a course that comes
+closer to itself than its ``clearance``); after
 :data:`MAX_ATTEMPTS` the last reason is an :class:`~planmpc.errors.InputError`
 naming the family file and the key.
 
@@ -17,6 +18,7 @@ then each patch and each load in the family's order.
 from __future__ import annotations
 
 import copy
+import math
 from pathlib import Path
 from typing import Any
 
@@ -27,6 +29,7 @@ from ..loader import parse_problem
 from ..planning.heuristic import plan_heuristic
 from ..problem import Problem
 from .courses import draw_course
+from .features import self_clearance
 from .family import Family
 from .placement import place_load, place_patch
 from .redraw import Redraw, quantize
@@ -95,6 +98,11 @@ def _draw(family: Family, index: int, attempt: int, rng: np.random.Generator) ->
             data[key] = copy.deepcopy(dict(family.tables[key]))
     source = _parse_path(family)
     nominal = parse_problem(copy.deepcopy(data), source)
+    clearance = getattr(family.courses[k], "clearance", 0.0)
+    if clearance > 0:
+        gap = self_clearance(nominal.path, math.pi * clearance, spacing=min(0.1, clearance / 4.0))
+        if gap < clearance:
+            raise Redraw(f"courses[{k}].clearance", f"the course comes within {gap:.3g} m of itself")
     plan = plan_heuristic(nominal)
     if not plan.ok:
         raise Redraw("speeds" if (v_start or v_end) else f"courses[{k}]", f"the nominal heuristic plan is {plan.status.value}: {plan.message}")
