@@ -193,3 +193,33 @@ def test_same_seed_same_json_and_no_exception_when_lost():
     assert a.status is SimStatus.LOST and not a.completed and a.as_dict()["completed"] is False
     assert a.as_dict()["mpc"] == {"solves": 0, "median_ms": 0.0, "p95_ms": 0.0, "max_ms": 0.0, "failures": 0, "fallbacks": 0}
     assert a.as_dict()["mu_estimate"] is None
+
+
+def test_a_path_that_starts_and_ends_at_speed():
+    problem = problem_from_toml(
+        """
+[path]
+v_start = 1.0
+v_end = 0.8
+[[path.sections]]
+type = "line"
+length = 4.0
+[[path.sections]]
+type = "arc"
+radius = 1.5
+turn_deg = 90
+[[path.sections]]
+type = "line"
+length = 3.0
+""",
+        "moving",
+    )
+    result = simulate(problem, "low")
+    log = result.log
+    assert log["u"][0] == pytest.approx(1.0) and log["omega_r"][0] == pytest.approx(1.0 / problem.robot.wheel_radius)
+    assert np.all(log["u"][:20] > 0.9), "it starts rolling, not from rest"
+    assert result.completed, result.message
+    assert "passed the goal" in result.message
+    assert log["u"][-1] == pytest.approx(0.8, abs=0.1)
+    assert log["s"][-1] >= problem.path.length - 2e-3
+    assert result.error_final < 0.1

@@ -9,6 +9,7 @@ numpy-to-DM conversion (which costs tens of microseconds per argument).
 from __future__ import annotations
 
 import math
+from typing import TYPE_CHECKING
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -17,9 +18,14 @@ from ..body import MassProperties
 from .compile import compiled
 from .integrator import period_function, substeps_for
 from .model import NX, NY, State
+from .motor import COULOMB_SPEED
 from .params import MASS_INDEX, MU_INDEX, PlantParams
 
 FloatArray = NDArray[np.float64]
+
+
+if TYPE_CHECKING:
+    from ..robot import Robot
 
 
 class PlantDiverged(RuntimeError):
@@ -30,6 +36,27 @@ def rest_state(x: float, y: float, heading: float) -> FloatArray:
     """State (NX,) of the robot at rest at pose (x, y, heading): zero velocities, currents and slips."""
     state = np.zeros(NX)
     state[State.X], state[State.Y], state[State.HEADING] = x, y, heading
+    return state
+
+
+def rolling_state(x: float, y: float, heading: float, speed: float, yaw_rate: float, robot: "Robot") -> FloatArray:
+    """State (NX,) of the robot rolling at ``speed`` (m/s) and ``yaw_rate`` (rad/s) through pose (x, y, heading).
+
+    The wheels turn at the rolling speeds, the slips are zero (no force yet:
+    the first period builds them up) and the armature currents hold the wheels
+    against the motors' viscous and Coulomb friction. With zero speed and yaw
+    rate this is :func:`rest_state`.
+    """
+    state = rest_state(x, y, heading)
+    half, rw = 0.5 * robot.track, robot.wheel_radius
+    state[State.U], state[State.R] = speed, yaw_rate
+    motor = robot.motor
+    for omega_i, current_i, w in (
+        (State.OMEGA_R, State.CURRENT_R, (speed + yaw_rate * half) / rw),
+        (State.OMEGA_L, State.CURRENT_L, (speed - yaw_rate * half) / rw),
+    ):
+        state[omega_i] = w
+        state[current_i] = (motor.viscous_friction * w + motor.coulomb_friction * math.tanh(w / COULOMB_SPEED)) / motor.emf_constant_wheel
     return state
 
 

@@ -26,7 +26,7 @@ class SimStatus(str, Enum):
     """How a run ended."""
 
     COMPLETED = "completed"  # at rest within the goal tolerance after the reference ended
-    STOPPED_SHORT = "stopped_short"  # at rest after the reference ended, but away from the goal
+    STOPPED_SHORT = "stopped_short"  # at rest after the reference ended (or, ending at speed, at the end of the path), away from the goal
     LOST = "lost"  # farther than lost_distance from the path
     TIMEOUT = "timeout"  # not at rest by the time limit
     DIVERGED = "diverged"  # the plant left the model's range (non-finite state)

@@ -21,8 +21,11 @@ One loop iteration per control period T (``[sim] control_period``):
    simulator clips them to the supply and replaces non-finite values by 0.
 5. The plant integrates one period with the voltages held (compiled RK4).
 
-A run ends when the controller has finished its reference and the robot is
-at rest (completed if within ``goal_tolerance`` of the goal), when the robot
+The plant starts rolling at the path's ``v_start`` (wheels at the rolling
+speeds, no slip yet). A run ends when the controller has finished its
+reference and the robot is at rest (completed if within ``goal_tolerance`` of
+the goal); on a path that ends at speed (``v_end > 0``), when the reference
+point's projection reaches the end of the path (completed likewise), when the robot
 gets farther than ``lost_distance`` from the path (lost), at the time limit
 (the reference's duration plus ``time_margin``: timeout), or when the plant
 leaves its range (diverged). None of these raises: the status says it.
@@ -42,7 +45,7 @@ from ..control.registry import build_controller, default_plan
 from ..dynamics.loads import pickup_velocity
 from ..dynamics.model import NX, NY, OUTPUT_NAMES, STATE_NAMES, Output, State
 from ..dynamics.params import PlantParams
-from ..dynamics.plant import Plant, PlantDiverged, rest_state
+from ..dynamics.plant import Plant, PlantDiverged, rolling_state
 from ..planning.result import VelocityPlan
 from ..problem import Problem
 from .result import MpcStats, SimLog, SimResult, SimStatus
@@ -53,6 +56,8 @@ from .tracker import PathTracker, SurfaceLookup
 SLIP_ENTER = 0.95
 #: ... and below which it stops slipping (hysteresis against chatter).
 SLIP_LEAVE = 0.9
+#: A path that ends at speed (v_end > 0) ends this far (m) before its end, where the projection arrives.
+END_TOLERANCE = 1e-3
 #: At rest: |u|, |v| below this (m/s) ...
 REST_SPEED = 0.01
 #: ... and |r| below this (rad/s).
@@ -141,7 +146,9 @@ def simulate(
     start = path.start
     robot = problem.robot
     params = PlantParams.from_robot(robot, problem.mass_properties_at(0.0), problem.surface.mu_at_s(0.0).item())
-    plant = Plant(params, rest_state(start.x, start.y, start.heading), period, max_step or cfg.max_step, compile=compile)
+    v0 = problem.v_start
+    initial = rolling_state(start.x, start.y, start.heading, v0, v0 * float(path.curvatures[0]), robot)
+    plant = Plant(params, initial, period, max_step or cfg.max_step, compile=compile)
     sensors = Sensors(problem.sensors, period, seed, plant.state)
     tracker = PathTracker(path, cfg.window, cfg.window)
     mu_at = SurfaceLookup(problem.surface)
@@ -173,6 +180,9 @@ def simulate(
     state, outputs = plant.state, plant.outputs
     ref_s, ref_x, ref_y, ref_wr, ref_wl = (a.tolist() for a in (ref.s, ref.x, ref.y, ref.omega_r, ref.omega_l))
     lost, step_limit = cfg.lost_distance, steps
+    # A path that ends at speed ends when the reference point's projection reaches its end.
+    end_at_speed = problem.v_end > 0
+    s_end = path.length - END_TOLERANCE
     for k in range(steps + 1):
         t = k * period
         x, y, psi, u, v, r = state[:6].tolist()
@@ -243,6 +253,9 @@ def simulate(
         if error > lost:
             status, message = SimStatus.LOST, f"{error:.3f} m from the path at t = {t:.2f} s (s = {s_hint:.2f} m)"
             break
+        if end_at_speed and s_hint >= s_end:
+            status, message = SimStatus.STOPPED_SHORT, f"reached the end of the path at t = {t:.2f} s"
+            break
         if abs(u) < REST_SPEED and abs(v) < REST_SPEED and abs(r) < REST_YAW_RATE and ctrl.finished:
             status, message = SimStatus.STOPPED_SHORT, f"at rest at t = {t:.2f} s"
             break
@@ -258,7 +271,8 @@ def simulate(
     goal = path.end
     final = math.hypot(state[State.X] - goal.x, state[State.Y] - goal.y)
     if status is SimStatus.STOPPED_SHORT and final <= cfg.goal_tolerance:
-        status, message = SimStatus.COMPLETED, f"at rest {final:.3f} m from the goal at t = {n * period - period:.2f} s"
+        how = f"passed the goal at {u:.2f} m/s" if end_at_speed else "at rest"
+        status, message = SimStatus.COMPLETED, f"{how} {final:.3f} m from it at t = {n * period - period:.2f} s"
     elif status is SimStatus.STOPPED_SHORT:
         message = f"{message}, {final:.3f} m from the goal (tolerance {cfg.goal_tolerance:g} m)"
     log_extra = np.array(extra_rows, dtype=float).reshape(n, len(EXTRA_COLUMNS))
