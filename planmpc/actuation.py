@@ -1,11 +1,9 @@
-"""Wheel torques, motor currents and voltages, and the check that the motors reach the limits.
+"""Wheel torques, motor currents and voltages (numpy), and the check that the motors reach the limits.
 
-Motor model (steady state, the inductance's transient neglected): at wheel
-speed w (rad/s) the wheel needs torque
-``tau = R_t F_x + J_w dw/dt + b w + c sign(w)`` (traction, reflected inertia,
-viscous and Coulomb friction at the wheel axis); the motor draws
-``i = tau / (k_t G)`` and needs ``V = k_t G w + R i``. Limits: ``|i| <= current_max``
-and ``|V| <= voltage_max``.
+The motor law itself is :mod:`planmpc.motor_law` (steady state: torque
+``tau = R_t F_x + J_w dw/dt + b w + c sign(w)``, current ``i = tau / (k_t G)``,
+voltage ``V = k_t G w + R i``); this module applies it to arrays. Limits:
+``|i| <= current_max`` and ``|V| <= voltage_max``.
 """
 
 from __future__ import annotations
@@ -16,6 +14,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from . import motor_law
 from .body import MassProperties
 from .problem import Limits
 from .quasistatic import wheel_forces
@@ -32,24 +31,19 @@ def wheel_torque(robot: Robot, fx: ArrayLike, omega: ArrayLike, omega_dot: Array
     fx : traction force at the contact (N)
     omega, omega_dot : wheel angular velocity (rad/s) and acceleration (rad/s^2)
     """
-    m = robot.motor
-    omega = np.asarray(omega, dtype=float)
-    return (
-        robot.wheel_radius * np.asarray(fx, dtype=float)
-        + robot.wheel_inertia * np.asarray(omega_dot, dtype=float)
-        + m.viscous_friction * omega
-        + m.coulomb_friction * np.tanh(omega / 1e-2)
+    return motor_law.wheel_torque(
+        robot, np.asarray(fx, dtype=float), np.asarray(omega, dtype=float), np.asarray(omega_dot, dtype=float)
     )
 
 
 def motor_current(motor: Motor, torque: ArrayLike) -> FloatArray:
     """Armature current (A) for a wheel-axis torque (N m)."""
-    return np.asarray(torque, dtype=float) / motor.emf_constant_wheel
+    return motor_law.armature_current(motor, np.asarray(torque, dtype=float))
 
 
 def motor_voltage(motor: Motor, torque: ArrayLike, omega: ArrayLike) -> FloatArray:
     """Steady-state terminal voltage (V) for a wheel-axis torque (N m) at wheel speed (rad/s)."""
-    return motor.emf_constant_wheel * np.asarray(omega, dtype=float) + motor.resistance * motor_current(motor, torque)
+    return motor_law.terminal_voltage(motor, np.asarray(torque, dtype=float), np.asarray(omega, dtype=float))
 
 
 @dataclass(frozen=True)

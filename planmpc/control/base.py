@@ -18,6 +18,7 @@ from typing import Protocol, runtime_checkable
 import numpy as np
 from numpy.typing import NDArray
 
+from ..motor_law import driver_window
 from ..robot import Robot
 
 FloatArray = NDArray[np.float64]
@@ -74,14 +75,8 @@ class DriverLimits:
 
     def window(self, omega: float) -> tuple[float, float]:
         """Voltages (V) the driver will actually apply at wheel speed ``omega`` (rad/s): supply and current limit."""
-        emf = self.motor_constant * omega if math.isfinite(omega) else 0.0
-        span = self.resistance * self.current_max
-        vmax = self.voltage_max
-        lo = emf - span if emf - span > -vmax else -vmax
-        hi = emf + span if emf + span < vmax else vmax
-        if lo > hi:  # back-EMF beyond the supply: the supply clip wins
-            lo = hi = min(max(emf, -vmax), vmax)
-        return lo, hi
+        w = omega if math.isfinite(omega) else 0.0
+        return driver_window(self.motor_constant, self.resistance, self.current_max, self.voltage_max, w, min, max)
 
 
 def sanitize_voltage(v: float, lo: float, hi: float) -> float:

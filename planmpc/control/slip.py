@@ -218,12 +218,11 @@ class SlipDetector:
         # The IMU at the axle reads a_x = du/dt - v r: the axle point's forward acceleration is a_x + v r.
         r, rd = est.r, self._r_dot
         f = body_contact_forces(self.robot, props.mass, props.cog, props.yaw_inertia, est.u, r, est.ax + est.v * r, rd)
-        theta = s.slip_stiffness / (3.0 * mu)
         n_r, n_l = max(f.n_r, 1.0), max(f.n_l, 1.0)
         half = 0.5 * self.robot.track
         fy_r = f.fy * n_r / (n_r + n_l)
-        sxr, syr = brush_slip(f.fx_r, fy_r, n_r, mu, theta)
-        sxl, _ = brush_slip(f.fx_l, f.fy - fy_r, n_l, mu, theta)
+        sxr, syr = brush_slip(f.fx_r, fy_r, n_r, mu, s.slip_stiffness)
+        sxl, _ = brush_slip(f.fx_l, f.fy - fy_r, n_l, mu, s.slip_stiffness)
         ur, ul = abs(est.u + r * half), abs(est.u - r * half)
         return float(sxr) * ur, float(sxl) * ul, -float(syr) * abs(est.u)
 

@@ -22,18 +22,16 @@ from typing import Any
 
 import casadi as ca
 
-#: Speed (rad/s) over which the Coulomb friction's sign is blended (as in planmpc.actuation).
-COULOMB_SPEED = 1e-2
+from .. import motor_law
+from ..motor_law import COULOMB_SPEED  # noqa: F401 - re-exported: the plant's users import it from here
 
 Sym = Any
 
 
 def applied_voltage(command: Sym, omega: Sym, motor_constant: Sym, resistance: Sym, voltage_max: Sym, current_max: Sym) -> Sym:
     """Terminal voltage (V) the driver applies for a commanded voltage (V) at wheel speed omega (rad/s)."""
-    emf = motor_constant * omega
-    window = resistance * current_max
-    limited = ca.fmin(ca.fmax(command, emf - window), emf + window)
-    return ca.fmin(ca.fmax(limited, -voltage_max), voltage_max)
+    lo, hi = motor_law.driver_window(motor_constant, resistance, current_max, voltage_max, omega, ca.fmin, ca.fmax)
+    return ca.fmin(ca.fmax(command, lo), hi)
 
 
 def current_rate(applied: Sym, current: Sym, omega: Sym, motor_constant: Sym, resistance: Sym, inductance: Sym) -> Sym:
@@ -43,4 +41,4 @@ def current_rate(applied: Sym, current: Sym, omega: Sym, motor_constant: Sym, re
 
 def friction_torque(omega: Sym, viscous: Sym, coulomb: Sym) -> Sym:
     """Friction torque (N m) at the wheel axis, opposing the rotation."""
-    return viscous * omega + coulomb * ca.tanh(omega / COULOMB_SPEED)
+    return motor_law.friction_torque(omega, viscous, coulomb, ca.tanh)

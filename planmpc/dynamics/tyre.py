@@ -2,8 +2,8 @@
 
 Which model and why
 -------------------
-The steady-state force law is the **isotropic brush model with a parabolic
-pressure distribution** (Pacejka, *Tyre and Vehicle Dynamics*, 3rd ed. 2012,
+The steady-state force law (written once, in :mod:`planmpc.tyre_law`) is the
+**isotropic brush model with a parabolic pressure distribution** (Pacejka, *Tyre and Vehicle Dynamics*, 3rd ed. 2012,
 sec. 3.2, combined slip). With slip vector ``s`` (longitudinal, lateral), its
 magnitude ``|s|`` and ``theta = C / (3 mu N)`` (C the slip stiffness) the force
 has the direction of ``s`` and the magnitude
@@ -54,10 +54,11 @@ from typing import Any
 
 import casadi as ca
 
+from .. import tyre_law
+from ..tyre_law import SLIP_EPS  # noqa: F401 - re-exported
+
 #: Smoothing speed (m/s) of the absolute values inside the reference speed's max.
 ABS_EPS = 1e-4
-#: Floor (-) of the slip magnitude in the brush model, so that its direction is defined at zero slip.
-SLIP_EPS = 1e-9
 
 Sym = Any  # casadi.SX or casadi.MX
 
@@ -85,30 +86,8 @@ def slip_rate(slip_x: Sym, slip_y: Sym, vs_x: Sym, vs_y: Sym, v_ref: Sym, relaxa
 
 
 def brush_force_per_load(slip_x: Sym, slip_y: Sym, mu: Sym, slip_stiffness: Sym) -> tuple[Sym, Sym, Sym]:
-    """Isotropic brush-model force per unit normal load, and the friction use.
-
-    Parameters
-    ----------
-    slip_x, slip_y
-        Slip (-), longitudinal and lateral.
-    mu
-        Friction coefficient (-), > 0.
-    slip_stiffness
-        C / N (-): force per unit slip per unit load at small slip.
-
-    Returns
-    -------
-    (fx, fy, use)
-        Force per unit load (-, multiply by N for newtons) along body x and y,
-        and ``|F| / (mu N)`` in [0, 1] (1: the whole contact slides).
-    """
-    mag = ca.sqrt(slip_x * slip_x + slip_y * slip_y + SLIP_EPS * SLIP_EPS)
-    x = slip_stiffness * mag / (3.0 * mu)
-    adhesion = x < 1.0
-    per_slip = ca.if_else(adhesion, slip_stiffness / 3.0 * (3.0 - 3.0 * x + x * x), mu / mag)
-    one_minus = 1.0 - x
-    use = ca.if_else(adhesion, 1.0 - one_minus * one_minus * one_minus, 1.0)
-    return per_slip * slip_x, per_slip * slip_y, use
+    """Isotropic brush-model force per unit normal load, and the friction use: :func:`planmpc.tyre_law.force_per_load` on symbols."""
+    return tyre_law.force_per_load(slip_x, slip_y, mu, slip_stiffness, ca.sqrt, ca.if_else)
 
 
 def steady_slip(rim_speed: Sym, contact_vx: Sym, contact_vy: Sym, speed_floor: Sym) -> tuple[Sym, Sym]:
