@@ -2,19 +2,19 @@
 
 from __future__ import annotations
 
-import casadi as ca
+import dataclasses
+import math
+
 import numpy as np
 import pytest
 
 from planmpc.control.estimator import BodyEstimate
-from planmpc.control.nmpc import NmpcSettings, Ocp, OcpParams, SolveMode, mass_vector
-from planmpc.control.nmpc.ocp import rk4
-from planmpc.control.nmpc.rti import RtiSolver
+from planmpc.control.nmpc import NmpcSettings, Ocp, SolveMode
 from planmpc.control.nmpc.solution import OcpSolution, SolveStatus
 from planmpc.control.nmpc.tracker import NmpcTracker, WheelPlan
 from planmpc.loader import load_problem
 from planmpc.planning import plan_heuristic
-from planmpc.quasistatic import body_contact_forces
+from planmpc.quasistatic import GRAVITY, body_contact_forces
 
 SETTINGS = NmpcSettings()
 
@@ -25,17 +25,27 @@ def fig4():
     return problem, plan_heuristic(problem).trajectory, Ocp(problem.robot, problem.limits, SETTINGS)
 
 
-def closed_loop(problem, traj, ocp, mode, mu=0.8, steps=None, tracker_kwargs=None):
-    """Run the tracker against its own prediction model (ideal plant, exact state)."""
-    xs, us = ca.SX.sym("x", 5), ca.SX.sym("u", 2)
+def unicycle(x: np.ndarray, a: float, alpha: float, h: float) -> np.ndarray:
+    """One RK4 step of the world-frame unicycle with acceleration inputs: a plant independent of the OCP's path frame."""
+
+    def f(s: np.ndarray) -> np.ndarray:
+        return np.array([s[3] * math.cos(s[2]), s[3] * math.sin(s[2]), s[4], a, alpha])
+
+    k1 = f(x)
+    k2 = f(x + h / 2 * k1)
+    k3 = f(x + h / 2 * k2)
+    k4 = f(x + h * k3)
+    return x + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
+
+
+def closed_loop(problem, traj, ocp, mode, mu=0.8, tracker_kwargs=None):
+    """Run the tracker on an ideal unicycle (exact state, no slip)."""
     sub = 10
-    F = ca.Function("F", [xs, us], [rk4(xs, us, SETTINGS.dt / sub)])
     tracker = NmpcTracker(problem, traj, SETTINGS, mode, ocp=ocp, **(tracker_kwargs or {}))
     x = np.array([problem.path.start.x, problem.path.start.y, problem.path.start.heading, 0.0, 0.0])
     props = problem.robot.mass_properties
     lateral, t = [], 0.0
-    n = steps or int(traj.duration / SETTINGS.dt) + 40
-    for _ in range(n):
+    for _ in range(int(traj.duration / SETTINGS.dt) + 40):
         est = BodyEstimate(x[0], x[1], x[2], x[3], 0.0, x[4], 0.0, 0.0, 0.01, 0.01)
         tracker.update(t, est, lambda s: np.full(np.shape(s), mu), props)
         lateral.append(tracker.lateral)
@@ -43,7 +53,7 @@ def closed_loop(problem, traj, ocp, mode, mu=0.8, steps=None, tracker_kwargs=Non
         for i in range(sub):
             tau = t + (i + 0.5) * SETTINGS.dt / sub
             k = min(int((tau - plan.t0) // plan.dt), len(plan.a) - 1)
-            x = np.array(F(x, [plan.a[k], plan.alpha[k]])).ravel()
+            x = unicycle(x, plan.a[k], plan.alpha[k], SETTINGS.dt / sub)
         t += SETTINGS.dt
         if tracker.at_goal and abs(x[3]) < 0.02:
             break
@@ -57,6 +67,9 @@ def test_rti_tracks_like_the_converged_solver(fig4):
     rms_rti, rms_ipopt = np.sqrt(np.mean(lat_rti**2)), np.sqrt(np.mean(lat_ipopt**2))
     assert rms_rti == pytest.approx(rms_ipopt, rel=0.10)
     assert np.max(np.abs(lat_rti)) == pytest.approx(np.max(np.abs(lat_ipopt)), rel=0.20)
+    # On its own model the path-parametric NMPC meets each line-arc junction with the yaw rate already
+    # ramping (alpha_max), cutting it by a few centimetres (measured: 3.1 cm).
+    assert np.max(np.abs(lat_rti)) < 0.04
     end = problem.path.end
     for x in (x_rti, x_ipopt):
         assert np.hypot(x[0] - end.x, x[1] - end.y) < 0.05
@@ -65,42 +78,39 @@ def test_rti_tracks_like_the_converged_solver(fig4):
 
 def test_solution_respects_friction_and_limits(fig4):
     problem, traj, ocp = fig4
-    solver = RtiSolver(ocp)
     lim = problem.limits
-    # at 1.5 m/s into the arc of radius 0.75 on a slippery floor
-    x0 = np.array([4.0, 0.0, 0.0, 1.5, 0.0])
-    ref_t = traj.time_at_s(4.0)
-    smp = traj.at_time(ref_t + SETTINGS.dt * np.arange(SETTINGS.horizon + 1))
-    ref_x = np.column_stack([smp.x, smp.y, smp.heading, smp.v, smp.omega])
-    ref_u = np.column_stack([smp.a[:-1], smp.alpha[:-1]])
+    settings = dataclasses.replace(SETTINGS, ipopt_max_iter=500)
+    tracker = NmpcTracker(problem, traj, settings, SolveMode.CONVERGED, ocp=Ocp(problem.robot, lim, settings))
     props = problem.robot.mass_properties
     mu = 0.3
-    params = OcpParams(
-        x0, np.zeros(2), mu, mass_vector(props.mass, props.cog, props.yaw_inertia), ref_x, ref_u, smp.curvature
-    )
-    sol = solver.solve(params)
-    for _ in range(8):  # more iterations at the same instant (no shift) converge the linearisation: SQP
-        sol = solver.solve(params, guess=solver.last_z)
-        assert sol.ok
+    # on the path at 1.5 m/s, 0.4 m before the arc of radius 0.75, on a slippery floor
+    at = problem.path.at(3.6)
+    est = BodyEstimate(float(at.x), float(at.y), float(at.heading), 1.5, 0.0, 0.0, 0.0, 0.0, 0.01, 0.01)
+    tracker.s = 3.6  # the progress the projection window follows
+    tracker.update(0.0, est, lambda s: np.full(np.shape(s), mu), props)
+    sol = tracker.last
+    assert sol.ok
     x, u = sol.x, sol.u
-    assert np.all(np.abs(u[:, 0]) <= lim.a_max + 1e-3) and np.all(np.abs(u[:, 1]) <= lim.alpha_max + 1e-3)
-    assert np.all(x[1:, 3] <= lim.v_max + 1e-3) and np.all(np.abs(x[1:, 4]) <= lim.omega_max + 1e-3)
+    assert np.all(np.abs(u[:, 0]) <= lim.a_max + 1e-6) and np.all(np.abs(u[:, 1]) <= lim.alpha_max + 1e-6)
+    assert np.all(x[1:, 3] <= lim.v_max + 1e-6) and np.all(np.abs(x[1:, 4]) <= lim.omega_max + 1e-6)
     f = body_contact_forces(problem.robot, props.mass, props.cog, props.yaw_inertia, x[:-1, 3], x[:-1, 4], u[:, 0], u[:, 1])
-    n_axle = f.n_r + f.n_l
-    g_scale = (props.mass * 9.81) ** 2
-    for fx, n in ((f.fx_r, f.n_r), (f.fx_l, f.n_l)):
+    fy_r = u[:, 2] * props.mass * GRAVITY
+    n0 = 0.5 * props.mass * GRAVITY * (problem.robot.wheelbase - props.cog[0]) / problem.robot.wheelbase
+    for fx, fy, n in ((f.fx_r, fy_r, f.n_r), (f.fx_l, f.fy - fy_r, f.n_l)):
         cap = SETTINGS.mu_margin * mu * n
-        use2 = (fx**2 + (f.fy * n / n_axle) ** 2) / cap**2
-        allowed = 1.0 + np.maximum(sol.slack, 0.0) * g_scale / cap**2
-        assert np.all(use2 <= allowed + 1e-2)
-    # the reference wants 1.5 m/s through the arc: 1.5^2/0.75 = 3 m/s^2 is beyond mu 0.3, so it slows down
+        # the friction rows: |F|^2 / (mu n0)^2 - (n / n0)^2 <= slack
+        excess = (fx**2 + fy**2 - cap**2) / (SETTINGS.mu_margin * mu * n0) ** 2
+        assert np.all(excess <= sol.slack + 1e-6)
+    # The preference is the heuristic's 1.5 m/s through the arc: 1.5^2 / 0.75 = 3 m/s^2 is beyond mu 0.3, so it slows down.
     assert np.min(x[:, 3]) < 1.2
 
 
 class FailingSolver:
     """A solver that always fails (to exercise the tracker's failure handling)."""
 
-    def solve(self, params, guess=None):
+    last_z = None
+
+    def solve(self, p, guess=None):
         return OcpSolution(SolveStatus.FAILED, None, None, None, 0.1, 0, "forced failure")
 
     def reset(self):

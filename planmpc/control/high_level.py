@@ -46,9 +46,6 @@ if TYPE_CHECKING:
 
 FloatArray = NDArray[np.float64]
 
-#: Time (s) past the end of its reference after which a controller at the goal has finished.
-REFERENCE_GRACE = 0.5
-
 
 class Reading(SensorReadingLike, ImuPoseReading, Protocol):
     """What the high level reads each period: encoders, IMU and (sometimes) the pose."""
@@ -154,9 +151,8 @@ class HighLevelController:
 
     @property
     def finished(self) -> bool:
-        """True once the robot has reached the end of the path and its reference has ended."""
-        done = self.tracker.at_goal and self._t > self.tracker.reference_end + REFERENCE_GRACE
-        return done or self._t > self.horizon
+        """True once the robot has reached the end of the path (the simulator also waits for it to be at rest)."""
+        return self.tracker.at_goal or self._t > self.horizon
 
     def step(self, reading: Reading) -> tuple[float, float]:
         """Voltages (V, right then left) for the next control period."""
@@ -173,7 +169,7 @@ class HighLevelController:
                 self._version = self.friction.version
                 new = self._retime(self.tracker.s, max(est.u, 0.0))
                 if new is not None:
-                    self.tracker.set_reference(new, t)
+                    self.tracker.set_plan(new)
             tel[2], tel[3], tel[7], tel[8] = self.friction.mu_at(self.tracker.s), float(state.slipping), state.kappa_r, state.kappa_l
         else:
             tel[2], tel[3], tel[7], tel[8] = math.nan, 0.0, math.nan, math.nan

@@ -13,7 +13,7 @@ import time
 import casadi as ca
 import numpy as np
 
-from .ocp import NU, NX, Ocp, OcpParams
+from .ocp import Ocp
 from .solution import OcpSolution, SolveStatus
 
 _IPOPT_OPTS = {
@@ -25,6 +25,15 @@ _IPOPT_OPTS = {
     "ipopt.warm_start_init_point": "yes",
     "ipopt.mu_init": 1e-3,
 }
+
+
+def _start(ocp: Ocp, last: np.ndarray | None, guess: np.ndarray | None) -> np.ndarray:
+    """The caller's guess, else the last solution shifted by one stage."""
+    if guess is not None:
+        return guess
+    if last is None:
+        raise ValueError("the first solve needs a guess")
+    return ocp.shifted(last)
 
 
 class IpoptSolver:
@@ -41,13 +50,17 @@ class IpoptSolver:
         """Forget the warm start."""
         self._z = self._lam_g = None
 
-    def solve(self, params: OcpParams, guess: np.ndarray | None = None) -> OcpSolution:
-        """Solve to convergence (or the iteration cap)."""
+    @property
+    def last_z(self) -> np.ndarray | None:
+        """The last solution vector (None before the first success or after a reset)."""
+        return self._z
+
+    def solve(self, p: np.ndarray, guess: np.ndarray | None = None) -> OcpSolution:
+        """Solve to convergence (or the iteration cap) from ``guess`` (default: the last solution shifted)."""
         ocp = self.ocp
         t0 = time.perf_counter()
-        if guess is None:
-            guess = ocp.shifted(self._z) if self._z is not None else ocp.initial_guess(params)
-        args = dict(x0=guess, p=params.vector(), lbx=ocp.lbz, ubx=ocp.ubz, lbg=ocp.lbg, ubg=ocp.ubg)
+        guess = _start(ocp, self._z, guess)
+        args = dict(x0=guess, p=p, lbx=ocp.lbz, ubx=ocp.ubz, lbg=ocp.lbg, ubg=ocp.ubg)
         if self._lam_g is not None:
             args["lam_g0"] = self._lam_g
         res = self._solver(**args)
@@ -69,9 +82,9 @@ class OptiBaseline:
         self.ocp = ocp
         N = ocp.N
         opti = ca.Opti()
-        X = opti.variable(NX, N + 1)
-        U = opti.variable(NU, N)
-        S = opti.variable(1, N)
+        X = opti.variable(ocp.nx, N + 1)
+        U = opti.variable(ocp.nu, N)
+        S = opti.variable(ocp.ns, N)
         P = opti.parameter(ocp.np)
         z = []
         for k in range(N):
@@ -90,13 +103,21 @@ class OptiBaseline:
         self._opti, self._X, self._U, self._S, self._P, self._zz = opti, X, U, S, P, zz
         self._z: np.ndarray | None = None
 
-    def solve(self, params: OcpParams, guess: np.ndarray | None = None) -> OcpSolution:
+    def reset(self) -> None:
+        """Forget the warm start."""
+        self._z = None
+
+    @property
+    def last_z(self) -> np.ndarray | None:
+        """The last solution vector (None before the first success or after a reset)."""
+        return self._z
+
+    def solve(self, p: np.ndarray, guess: np.ndarray | None = None) -> OcpSolution:
         """Solve with Opti (set_value, set_initial, solve), as one would write it by hand."""
         ocp = self.ocp
         t0 = time.perf_counter()
-        if guess is None:
-            guess = ocp.shifted(self._z) if self._z is not None else ocp.initial_guess(params)
-        self._opti.set_value(self._P, params.vector())
+        guess = _start(ocp, self._z, guess)
+        self._opti.set_value(self._P, p)
         self._opti.set_initial(self._zz, guess)
         try:
             sol = self._opti.solve()
