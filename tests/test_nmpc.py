@@ -110,7 +110,7 @@ class FailingSolver:
 
     last_z = None
 
-    def solve(self, p, guess=None):
+    def solve(self, p, x0, guess=None):
         return OcpSolution(SolveStatus.FAILED, None, None, None, 0.1, 0, "forced failure")
 
     def reset(self):

@@ -51,6 +51,26 @@ class SensorReadingLike(Protocol):
 
 
 @dataclass(frozen=True)
+class MpcStats:
+    """Solver statistics of an NMPC controller (all zero for controllers without one).
+
+    Attributes
+    ----------
+    solves : NMPC solves
+    median_ms, p95_ms, max_ms : wall time per solve (ms)
+    failures : solves that gave no usable solution
+    fallbacks : times the controller fell back to a re-timed plan after repeated failures
+    """
+
+    solves: int = 0
+    median_ms: float = 0.0
+    p95_ms: float = 0.0
+    max_ms: float = 0.0
+    failures: int = 0
+    fallbacks: int = 0
+
+
+@dataclass(frozen=True)
 class DriverLimits:
     """What the controller knows of its motor driver (from the data sheet, i.e. the nominal robot).
 

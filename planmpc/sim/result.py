@@ -16,6 +16,8 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from ..control.base import MpcStats
+
 FloatArray = NDArray[np.float64]
 
 #: CSV columns required by the spec, in order (then every other logged column).
@@ -66,18 +68,6 @@ class SimLog:
             for row in self.data[:, idx]:
                 writer.writerow([f"{v:.9g}" for v in row])
         return file
-
-
-@dataclass(frozen=True)
-class MpcStats:
-    """Solver statistics of an NMPC controller (all zero for controllers without one)."""
-
-    solves: int = 0
-    median_ms: float = 0.0
-    p95_ms: float = 0.0
-    max_ms: float = 0.0
-    failures: int = 0
-    fallbacks: int = 0
 
 
 @dataclass(frozen=True)

@@ -27,13 +27,15 @@ _IPOPT_OPTS = {
 }
 
 
-def _start(ocp: Ocp, last: np.ndarray | None, guess: np.ndarray | None) -> np.ndarray:
-    """The caller's guess, else the last solution shifted by one stage."""
-    if guess is not None:
-        return guess
-    if last is None:
-        raise ValueError("the first solve needs a guess")
-    return ocp.shifted(last)
+def _start(ocp: Ocp, last: np.ndarray | None, guess: np.ndarray | None, x0: np.ndarray) -> np.ndarray:
+    """The caller's guess, else the last solution shifted by one stage; its first state at ``x0``."""
+    if guess is None:
+        if last is None:
+            raise ValueError("the first solve needs a guess")
+        guess = ocp.shifted(last)
+    guess = guess.copy()
+    guess[ocp.ix[0]] = x0
+    return guess
 
 
 class IpoptSolver:
@@ -55,12 +57,13 @@ class IpoptSolver:
         """The last solution vector (None before the first success or after a reset)."""
         return self._z
 
-    def solve(self, p: np.ndarray, guess: np.ndarray | None = None) -> OcpSolution:
+    def solve(self, p: np.ndarray, x0: np.ndarray, guess: np.ndarray | None = None) -> OcpSolution:
         """Solve to convergence (or the iteration cap) from ``guess`` (default: the last solution shifted)."""
         ocp = self.ocp
         t0 = time.perf_counter()
-        guess = _start(ocp, self._z, guess)
-        args = dict(x0=guess, p=p, lbx=ocp.lbz, ubx=ocp.ubz, lbg=ocp.lbg, ubg=ocp.ubg)
+        guess = _start(ocp, self._z, guess, x0)
+        lbz, ubz = ocp.bounds(x0)
+        args = dict(x0=guess, p=p, lbx=lbz, ubx=ubz, lbg=ocp.lbg, ubg=ocp.ubg)
         if self._lam_g is not None:
             args["lam_g0"] = self._lam_g
         res = self._solver(**args)
@@ -84,11 +87,11 @@ class OptiBaseline:
         opti = ca.Opti()
         X = opti.variable(ocp.nx, N + 1)
         U = opti.variable(ocp.nu, N)
-        S = opti.variable(ocp.ns, N)
         P = opti.parameter(ocp.np)
+        X0 = opti.parameter(ocp.nx)
         z = []
         for k in range(N):
-            z += [X[:, k], U[:, k], S[:, k]]
+            z += [X[:, k], U[:, k]]
         z.append(X[:, N])
         zz = ca.vertcat(*z)
         sub = ca.Function("sub", [ocp.z, ocp.p], [ocp.cost, ocp.g])
@@ -99,8 +102,9 @@ class OptiBaseline:
         finite = np.isfinite(lbz) | np.isfinite(ubz)
         idx = np.flatnonzero(finite)
         opti.subject_to(opti.bounded(ca.DM(lbz[idx]), zz[idx.tolist()], ca.DM(ubz[idx])))
+        opti.subject_to(X[:, 0] == X0)
         opti.solver("ipopt", {**_IPOPT_OPTS, "ipopt.max_iter": ocp.settings.ipopt_max_iter})
-        self._opti, self._X, self._U, self._S, self._P, self._zz = opti, X, U, S, P, zz
+        self._opti, self._X, self._U, self._P, self._X0, self._zz = opti, X, U, P, X0, zz
         self._z: np.ndarray | None = None
 
     def reset(self) -> None:
@@ -112,12 +116,13 @@ class OptiBaseline:
         """The last solution vector (None before the first success or after a reset)."""
         return self._z
 
-    def solve(self, p: np.ndarray, guess: np.ndarray | None = None) -> OcpSolution:
+    def solve(self, p: np.ndarray, x0: np.ndarray, guess: np.ndarray | None = None) -> OcpSolution:
         """Solve with Opti (set_value, set_initial, solve), as one would write it by hand."""
         ocp = self.ocp
         t0 = time.perf_counter()
-        guess = _start(ocp, self._z, guess)
+        guess = _start(ocp, self._z, guess, x0)
         self._opti.set_value(self._P, p)
+        self._opti.set_value(self._X0, x0)
         self._opti.set_initial(self._zz, guess)
         try:
             sol = self._opti.solve()

@@ -15,18 +15,21 @@ yaw rate starts to ramp before a line-arc junction instead of after it.
 
 Prediction model
 ----------------
-State ``x = (s, e, theta, v, omega)``: progress (m), lateral offset of the
-driven-axle midpoint (m, + left), heading (rad, unwrapped), speed and yaw
-rate; input ``u = (a, alpha, eta)``: acceleration (m/s^2), yaw acceleration
-(rad/s^2) and the right wheel's share of the lateral force ``eta = F_y,r /
-(m g)`` (the split is a decision, so the friction model is the planners' and
-the bound's *best split*, not an assumed one). With the path heading
+State ``x = (s, e, theta, v, omega, a_prev, alpha_prev)``: progress (m),
+lateral offset of the driven-axle midpoint (m, + left), heading (rad,
+unwrapped), speed and yaw rate, and the previous stage's accelerations (so
+that the input-rate penalty stays within a stage: the QP then has the
+stage-wise structure of an optimal control problem, which HPIPM exploits);
+input ``u = (a, alpha, eta, slack)``: acceleration (m/s^2), yaw acceleration
+(rad/s^2), the right wheel's share of the lateral force ``eta = F_y,r / (m g)``
+(the split is a decision, so the friction model is the planners' and the
+bound's *best split*, not an assumed one) and the friction rows' slack. With the path heading
 ``theta_p(s)`` and curvature ``kappa(s)``, the heading error ``chi = theta -
 theta_p(s)`` and the tyres' sideslip velocity ``w`` (:func:`sideslip_velocity`)::
 
     ds/dt = (v cos chi - w sin chi) / (1 - kappa(s) e)
     de/dt = v sin chi + w cos chi
-    dtheta/dt = omega,   dv/dt = a,   domega/dt = alpha
+    dtheta/dt = omega,   dv/dt = a,   domega/dt = alpha,   (a_prev, alpha_prev) <- (a, alpha)
 
 integrated by RK4 (``settings.substeps`` steps per stage). The path ahead is
 given as parameters: the curvature ``kappa_0`` at the robot's progress ``s_0``
@@ -58,8 +61,10 @@ progress on), curvature error ``omega - v kappa(s)``, the inputs against the
 plan's accelerations, input rates, and a small pull of the lateral split
 towards equal friction use.
 
-Decision variables are in stage order ``z = (x_0, u_0, sl_0, x_1, ..., x_N)``;
-the parameters are named (:data:`PARAMS`, a :class:`~.layout.Layout`).
+Decision variables are in stage order ``z = (x_0, u_0, x_1, u_1, ..., x_N)``;
+the constraints too (stage k's dynamics, then its six nonlinear rows); the
+initial state is fixed by the bounds of ``x_0`` (:meth:`Ocp.bounds`). The
+parameters are named (:func:`parameter_layout`, a :class:`~.layout.Layout`).
 """
 
 from __future__ import annotations
@@ -79,7 +84,7 @@ from .settings import NmpcSettings
 
 FloatArray = NDArray[np.float64]
 
-NX, NU, NS = 5, 3, 1
+NX, NU = 7, 4
 #: Nonlinear inequality rows per stage: friction (2 wheels), current (2), voltage (2).
 N_NONLINEAR = 6
 #: Curvature jumps of the path ahead that the prediction knows.
@@ -91,14 +96,13 @@ END_WIDTH = 0.01
 #: Lateral friction use above which the sideslip model stops growing (its inverse diverges at 1).
 SIDESLIP_USE_CAP = 0.95
 #: State and input names, in order.
-STATE_NAMES = ("s", "e", "theta", "v", "omega")
-INPUT_NAMES = ("a", "alpha", "eta")
+STATE_NAMES = ("s", "e", "theta", "v", "omega", "a_prev", "alpha_prev")
+INPUT_NAMES = ("a", "alpha", "eta", "slack")
 
 
 def parameter_layout(horizon: int) -> Layout:
     """The named blocks of the parameter vector for ``horizon`` stages.
 
-    ``x0`` (5): the measured state; ``u_prev`` (2): (a, alpha) applied last;
     ``mu`` (N): friction per stage; ``mass`` (5): (m, x_g, y_g, h, I_zz) with
     the loads on board; ``path`` (3): (s_0, theta_p(s_0), kappa_0);
     ``junction_s``, ``junction_dkappa`` (JUNCTIONS each): the curvature jumps
@@ -109,8 +113,6 @@ def parameter_layout(horizon: int) -> Layout:
     """
     n = horizon
     return Layout((
-        ("x0", NX),
-        ("u_prev", 2),
         ("mu", n),
         ("mass", 5),
         ("path", 3),
@@ -183,32 +185,32 @@ class Ocp:
     residuals : weighted residuals r(z, p); the cost is ``0.5 |r|^2 + linear_cost``
     linear_cost : the slacks' L1 penalty (linear in z)
     cost : the whole cost
-    g : constraint expression g(z, p): initial state, dynamics, nonlinear rows
+    g : constraint expression g(z, p), stage by stage: dynamics, then the nonlinear rows
     lbg, ubg : bounds of g, shape (ng,)
-    lbz, ubz : simple bounds of z, shape (nz,)
-    n_eq : the first n_eq rows of g are equalities
-    nx, nu, ns, n_nonlinear : sizes per stage
+    lbz, ubz : simple bounds of z, shape (nz,), without the initial state (see :meth:`bounds`)
+    nx, nu, n_nonlinear : sizes per stage
+    ix, iu : indices of each stage's states (N + 1, nx) and inputs (N, nu) in z
+    islack : indices of the slacks (N,)
     """
 
-    nx, nu, ns, n_nonlinear = NX, NU, NS, N_NONLINEAR
+    nx, nu, n_nonlinear = NX, NU, N_NONLINEAR
 
     def __init__(self, robot: Robot, limits: Limits, settings: NmpcSettings) -> None:
         self.robot, self.limits, self.settings = robot, limits, settings
         N = settings.horizon
         self.N = N
         self.layout = parameter_layout(N)
-        self.nz = N * (NX + NU + NS) + NX
+        self.nz = N * (NX + NU) + NX
         self.np = self.layout.size
         z = ca.SX.sym("z", self.nz)
         p = ca.SX.sym("p", self.np)
         self.z, self.p = z, p
-        stride = NX + NU + NS
+        stride = NX + NU
         self.ix = np.array([[k * stride + i for i in range(NX)] for k in range(N + 1)])
         self.iu = np.array([[k * stride + NX + i for i in range(NU)] for k in range(N)])
-        self.islack = np.array([k * stride + NX + NU for k in range(N)])
+        self.islack = self.iu[:, 3]
         X = [z[self.ix[k]] for k in range(N + 1)]
         U = [z[self.iu[k]] for k in range(N)]
-        S = [z[int(self.islack[k])] for k in range(N)]
         P = self.layout.split(p)
         path, js, jdk, mp = P["path"], P["junction_s"], P["junction_dkappa"], P["mass"]
         s = settings
@@ -220,61 +222,66 @@ class Ocp:
             return x[2] - path_heading(x[0], path, js, jdk)
 
         res: list[Any] = []
-        for k in range(1, N + 1):
-            w = s.terminal_factor if k == N else 1.0
-            x = X[k]
-            res += [
-                np.sqrt(w * s.q_e) * x[1],
-                np.sqrt(w * s.q_chi) * chi_at(x),
-                np.sqrt(w * s.q_v) * (x[3] - P["v_pref"][k]),
-                np.sqrt(w * s.q_omega) * (x[4] - P["omega_pref"][k]),
-                np.sqrt(w * s.q_lag) * (x[0] - P["s_pref"][k]),
-                np.sqrt(w * s.q_end) * END_WIDTH * _softplus((x[0] - P["s_end"][0]) / END_WIDTH),
-            ]
         lin = 0
-        for k in range(N):
+        for k in range(N + 1):
+            x = X[k]
+            if k > 0:
+                w = s.terminal_factor if k == N else 1.0
+                res += [
+                    np.sqrt(w * s.q_e) * x[1],
+                    np.sqrt(w * s.q_chi) * chi_at(x),
+                    np.sqrt(w * s.q_v) * (x[3] - P["v_pref"][k]),
+                    np.sqrt(w * s.q_omega) * (x[4] - P["omega_pref"][k]),
+                    np.sqrt(w * s.q_lag) * (x[0] - P["s_pref"][k]),
+                    np.sqrt(w * s.q_end) * END_WIDTH * _softplus((x[0] - P["s_end"][0]) / END_WIDTH),
+                ]
+            if k == N:
+                break
             u = U[k]
-            prev = P["u_prev"] if k == 0 else U[k - 1][:2]
-            f = body_contact_forces(robot, mp[0], (mp[1], mp[2], mp[3]), mp[4], X[k][3], X[k][4], u[0], u[1], sqrt=ca.sqrt, maximum=ca.fmax)
+            f = body_contact_forces(robot, mp[0], (mp[1], mp[2], mp[3]), mp[4], x[3], x[4], u[0], u[1], sqrt=ca.sqrt, maximum=ca.fmax)
             equal_use = f.fy * f.n_r / ca.fmax(f.n_r + f.n_l, 1.0) / (mp[0] * GRAVITY)
             res += [
                 np.sqrt(s.r_a) * (u[0] - P["a_pref"][k]),
                 np.sqrt(s.r_alpha) * (u[1] - P["alpha_pref"][k]),
-                np.sqrt(s.r_da) * (u[0] - prev[0]),
-                np.sqrt(s.r_dalpha) * (u[1] - prev[1]),
+                np.sqrt(s.r_da) * (u[0] - x[5]),
+                np.sqrt(s.r_dalpha) * (u[1] - x[6]),
                 np.sqrt(s.r_split) * (u[2] - equal_use),
-                np.sqrt(s.slack_l2) * S[k],
+                np.sqrt(s.slack_l2) * u[3],
             ]
-            lin += s.slack_l1 * S[k]
+            lin += s.slack_l1 * u[3]
         self.residuals = ca.vertcat(*res)
         self.linear_cost = lin
         self.cost = 0.5 * ca.sumsqr(self.residuals) + lin
 
-        g_eq = [X[0] - P["x0"]]
+        rows = []
         for k in range(N):
-            g_eq.append(X[k + 1] - self._rk4(X[k], U[k], P["mu"][k], mp, kappa_at, chi_at))
-        g_in = [self.stage_nonlinear(X[k], U[k], S[k], P["mu"][k], mp) for k in range(N)]
-        self.g = ca.vertcat(*g_eq, *g_in)
-        self.n_eq = NX * (N + 1)
+            rows.append(X[k + 1] - self._step(X[k], U[k], P["mu"][k], mp, kappa_at, chi_at))
+            rows.append(self.stage_nonlinear(X[k], U[k], P["mu"][k], mp))
+        self.g = ca.vertcat(*rows)
         motor = robot.motor
         i_max, v_max = motor.current_max, motor.voltage_max
-        lbg_in = np.tile([-np.inf, -np.inf, -i_max, -i_max, -v_max, -v_max], N)
-        ubg_in = np.tile([0.0, 0.0, i_max, i_max, v_max, v_max], N)
-        self.lbg = np.concatenate([np.zeros(self.n_eq), lbg_in])
-        self.ubg = np.concatenate([np.zeros(self.n_eq), ubg_in])
-        assert len(self.lbg) == self.g.shape[0] == self.n_eq + N_NONLINEAR * N
+        stage_lb = np.concatenate([np.zeros(NX), [-np.inf, -np.inf, -i_max, -i_max, -v_max, -v_max]])
+        stage_ub = np.concatenate([np.zeros(NX), [0.0, 0.0, i_max, i_max, v_max, v_max]])
+        self.lbg, self.ubg = np.tile(stage_lb, N), np.tile(stage_ub, N)
+        assert len(self.lbg) == self.g.shape[0] == (NX + N_NONLINEAR) * N
         lbz = np.full(self.nz, -np.inf)
         ubz = np.full(self.nz, np.inf)
         for k in range(1, N + 1):
             lbz[self.ix[k][3]], ubz[self.ix[k][3]] = s.v_min, limits.v_max
             lbz[self.ix[k][4]], ubz[self.ix[k][4]] = -limits.omega_max, limits.omega_max
         for k in range(N):
-            lbz[self.iu[k]] = (-limits.a_max, -limits.alpha_max, -2.0)
-            ubz[self.iu[k]] = (limits.a_max, limits.alpha_max, 2.0)
-            lbz[self.islack[k]] = 0.0
+            lbz[self.iu[k]] = (-limits.a_max, -limits.alpha_max, -2.0, 0.0)
+            ubz[self.iu[k]] = (limits.a_max, limits.alpha_max, 2.0, np.inf)
         self.lbz, self.ubz = lbz, ubz
 
-    def _rk4(self, x: Any, u: Any, mu: Any, mp: Any, kappa_at: Any, chi_at: Any) -> Any:
+    def bounds(self, x0: FloatArray) -> tuple[FloatArray, FloatArray]:
+        """The simple bounds of z with the initial state fixed at ``x0`` (nx,)."""
+        lbz, ubz = self.lbz.copy(), self.ubz.copy()
+        lbz[self.ix[0]] = ubz[self.ix[0]] = x0
+        return lbz, ubz
+
+    def _step(self, x: Any, u: Any, mu: Any, mp: Any, kappa_at: Any, chi_at: Any) -> Any:
+        """The state one stage later: RK4 on the motion, the inputs kept as the next stage's previous ones."""
         settings = self.settings
         robot = self.robot
         sideslip = settings.sideslip
@@ -286,16 +293,17 @@ class Ocp:
             sdot = (st[3] * c - w * sn) / (1.0 - kappa_at(st) * st[1])
             return ca.vertcat(sdot, st[3] * sn + w * c, st[4], u[0], u[1])
 
+        m = x[:5]
         h = settings.dt / settings.substeps
         for _ in range(settings.substeps):
-            k1 = f(x)
-            k2 = f(x + h / 2 * k1)
-            k3 = f(x + h / 2 * k2)
-            k4 = f(x + h * k3)
-            x = x + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
-        return x
+            k1 = f(m)
+            k2 = f(m + h / 2 * k1)
+            k3 = f(m + h / 2 * k2)
+            k4 = f(m + h * k3)
+            m = m + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
+        return ca.vertcat(m, u[0], u[1])
 
-    def stage_nonlinear(self, x: Any, u: Any, slack: Any, mu: Any, mp: Any) -> Any:
+    def stage_nonlinear(self, x: Any, u: Any, mu: Any, mp: Any) -> Any:
         """Friction (<= slack, in units of friction use squared), motor current and voltage rows of one stage."""
         robot = self.robot
         m = mp[0]
@@ -305,6 +313,7 @@ class Ocp:
         # load of one driven wheel, so that the QP solver's tolerances are relative to a use of 1.
         n0 = 0.5 * m * GRAVITY * (robot.wheelbase - mp[1]) / robot.wheelbase
         fy_r = u[2] * m * GRAVITY
+        slack = u[3]
         rows = [
             (f.fx_r**2 + fy_r**2) / (mu_eff * n0) ** 2 - (f.n_r / n0) ** 2 - slack,
             (f.fx_l**2 + (f.fy - fy_r) ** 2) / (mu_eff * n0) ** 2 - (f.n_l / n0) ** 2 - slack,
@@ -319,26 +328,23 @@ class Ocp:
 
     # -- helpers shared by the solvers ----------------------------------------
     def unpack(self, z: FloatArray) -> tuple[FloatArray, FloatArray, FloatArray]:
-        """States (N + 1, 5), inputs (N, 3) and slacks (N,) of a solution vector."""
+        """States (N + 1, nx), inputs (N, nu) and slacks (N,) of a solution vector."""
         return z[self.ix], z[self.iu], z[self.islack]
 
-    def pack(self, x: FloatArray, u: FloatArray, slack: FloatArray | None = None) -> FloatArray:
-        """The solution vector of states (N + 1, 5), inputs (N, 3) and slacks (N,)."""
+    def pack(self, x: FloatArray, u: FloatArray) -> FloatArray:
+        """The solution vector of states (N + 1, nx) and inputs (N, nu)."""
         z = np.zeros(self.nz)
         z[self.ix] = x
         z[self.iu] = u
-        if slack is not None:
-            z[self.islack] = slack
         return z
 
     def shifted(self, z: FloatArray, stages: int = 1) -> FloatArray:
         """A solution moved ``stages`` stages ahead (the last state and input repeated)."""
-        x, u, sl = self.unpack(z)
+        x, u, _ = self.unpack(z)
         k = stages
         x = np.concatenate([x[k:], np.repeat(x[-1:], k, axis=0)])
         u = np.concatenate([u[k:], np.repeat(u[-1:], k, axis=0)])
-        sl = np.concatenate([sl[k:], np.repeat(sl[-1:], k)])
-        return self.pack(x, u, sl)
+        return self.pack(x, u)
 
     def parameters(self, p: FloatArray) -> dict[str, FloatArray]:
         """A numeric parameter vector's blocks by name."""

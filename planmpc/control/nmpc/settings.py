@@ -39,6 +39,8 @@ class NmpcSettings:
     mu_margin : the friction circle uses mu_margin * mu (a safety factor on the belief)
     v_min : lowest speed the NMPC may plan (m/s; slightly negative lets it settle at the goal)
     sideslip : predict the tyres' sideslip near the friction limit (see :func:`.ocp.sideslip_velocity`)
+    qp_solver : the QP solver of the real-time iteration (:class:`.rti.QpSolver`: hpipm, osqp, daqp, ...)
+    qp_max_iter : iteration cap of the interior-point QP solvers (HPIPM, proxqp)
     osqp_max_iter : OSQP iteration cap of one RTI solve (a fixed cap keeps runs deterministic)
     osqp_eps : OSQP absolute and relative tolerance
     ipopt_max_iter : ipopt iteration cap of one converged solve
@@ -65,6 +67,8 @@ class NmpcSettings:
     mu_margin: float = 0.85
     v_min: float = -0.1
     sideslip: bool = True
+    qp_solver: str = "hpipm"
+    qp_max_iter: int = 50
     osqp_max_iter: int = 1000
     osqp_eps: float = 2e-5
     ipopt_max_iter: int = 100

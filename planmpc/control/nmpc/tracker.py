@@ -176,8 +176,12 @@ class NmpcTracker:
         self.settings = settings
         self.mode = mode
         self.ocp = ocp or Ocp(problem.robot, problem.limits, settings)
-        solvers = {SolveMode.RTI: RtiSolver, SolveMode.CONVERGED: IpoptSolver, SolveMode.OPTI: OptiBaseline}
-        self.solver = solvers[SolveMode(mode)](self.ocp)
+        mode = SolveMode(mode)
+        self.solver: RtiSolver | IpoptSolver | OptiBaseline = (
+            RtiSolver(self.ocp, settings.qp_solver) if mode is SolveMode.RTI
+            else IpoptSolver(self.ocp) if mode is SolveMode.CONVERGED
+            else OptiBaseline(self.ocp)
+        )
         self.fallback = fallback
         self.time_budget_ms = time_budget_ms
         self.plan_trajectory = plan
@@ -249,7 +253,7 @@ class NmpcTracker:
                 self.stats.resyncs += 1
         h_path = float(path.at(s).heading)
         heading = est.heading + 2.0 * math.pi * round((h_path - est.heading) / (2.0 * math.pi))
-        x0 = np.array([s, lateral, heading, v0, w0])
+        x0 = np.array([s, lateral, heading, v0, w0, *self._u_prev])
         pref = speed_preference(self.plan_trajectory, s, cfg.horizon, cfg.dt)
         window = path_window(path, s, self._look_ahead)
         last = self.solver.last_z if self._warm else None
@@ -258,8 +262,6 @@ class NmpcTracker:
         mu = np.asarray(mu_along(s_stages), dtype=float)
         p = self.ocp.layout.pack(
             {
-                "x0": x0,
-                "u_prev": self._u_prev,
                 "mu": mu,
                 "mass": (props.mass, *props.cog, props.yaw_inertia),
                 "path": window.path,
@@ -274,7 +276,7 @@ class NmpcTracker:
             },
             out=self._p,
         )
-        sol = self.solver.solve(p, guess)
+        sol = self.solver.solve(p, x0, guess)
         self.last = sol
         self.stats.solves += 1
         self.stats.solve_ms.append(sol.solve_ms)
@@ -320,10 +322,12 @@ class NmpcTracker:
         pts = path.at(s)
         kappa = path.curvatures[path.section_index(s)]
         heading = pts.heading + (x0[2] - float(pts.heading[0]))
-        x = np.column_stack([s, np.full(len(s), x0[1]), heading, v, v * kappa])
+        a_prev = np.concatenate([[x0[5]], a])
+        alpha_prev = np.concatenate([[x0[6]], alpha])
+        x = np.column_stack([s, np.full(len(s), x0[1]), heading, v, v * kappa, a_prev, alpha_prev])
         x[0] = x0
         eta = 0.5 * v[:-1] ** 2 * kappa[:-1] / GRAVITY
-        u = np.column_stack([a, alpha, eta])
+        u = np.column_stack([a, alpha, eta, np.zeros(len(a))])
         return ocp.pack(x, u)
 
     def _fall_back(self, t: float, est: BodyEstimate) -> None:
