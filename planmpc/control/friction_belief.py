@@ -114,6 +114,8 @@ class BeliefSettings:
     grip_factor : traction above this multiple of the last patch's mu, without slip, is evidence of grip ...
     grip_samples : ... when it lasts this many consecutive samples
     model_error : relative error of a slip reading from the model (castor, load transfer, one wheel saturated)
+    caution : the belief the controller plans with is the mean minus this many standard deviations (never
+        below the patch's own mu): 0 plans with the mean
     """
 
     relaxation_length: float = 1.0
@@ -126,6 +128,7 @@ class BeliefSettings:
     grip_factor: float = 1.2
     grip_samples: int = 5
     model_error: float = 0.05
+    caution: float = 0.0
 
 
 @dataclass
@@ -271,8 +274,8 @@ class FrictionBelief:
                 return ev
         return None
 
-    def mu_at(self, s: float) -> float:
-        """The believed mu at arc length ``s`` (m)."""
+    def mean_at(self, s: float) -> float:
+        """The belief's mean at arc length ``s`` (m)."""
         ev = self._governing(s)
         if ev is None:
             return self.mu_prior
@@ -281,6 +284,16 @@ class FrictionBelief:
         if ev.s_grip is not None and s >= ev.s_grip:
             return self.mu_prior
         return self.mu_prior - (self.mu_prior - ev.mu) * math.exp(-(s - ev.s_last) / self.settings.relaxation_length)
+
+    def mu_at(self, s: float) -> float:
+        """The mu the controller plans with at arc length ``s`` (m): the mean, less ``caution`` deviations."""
+        mean = self.mean_at(s)
+        k = self.settings.caution
+        if k <= 0.0:
+            return mean
+        ev = self._governing(s)
+        floor = ev.mu if ev is not None else self.mu_prior
+        return max(floor, mean - k * self.std_at(s))
 
     def std_at(self, s: float) -> float:
         """The belief's standard deviation at ``s`` (m): the patch-or-prior mixture's (the prior taken as exact)."""
