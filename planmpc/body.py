@@ -14,7 +14,6 @@ paper's L_R.
 from __future__ import annotations
 
 import math
-import tomllib
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Sequence
@@ -22,10 +21,18 @@ from typing import Sequence
 import numpy as np
 from numpy.typing import NDArray
 
-from ._tables import TableReader
+from ._tables import TableReader, read_toml_file
 from .errors import InputError
+from .ranges import MAX_BLOCKS
 
 FloatArray = NDArray[np.float64]
+
+#: The keys each table of a body file may hold.
+BODY_SCHEMA: dict[str, tuple[str, ...]] = {
+    "": ("body",),
+    "body": ("particle", "wheelbase", "blocks"),
+    "body.blocks[]": ("name", "min", "max", "density", "mass"),
+}
 
 #: Particles above this count are refused (memory: 4 arrays of 8 bytes each).
 MAX_PARTICLES = 5_000_000
@@ -187,15 +194,8 @@ def load_body(path: str | Path) -> Body:
         On a missing file, TOML syntax error or invalid key.
     """
     path = Path(path)
-    try:
-        data = tomllib.loads(path.read_text(encoding="utf-8"))
-    except FileNotFoundError:
-        raise InputError("no such file", file=path) from None
-    except (OSError, UnicodeDecodeError) as exc:
-        raise InputError(f"cannot read: {exc}", file=path) from None
-    except tomllib.TOMLDecodeError as exc:
-        raise InputError(f"TOML syntax error: {exc}", file=path) from None
-    root = TableReader(data, path)
+    data = read_toml_file(path)
+    root = TableReader(data, path, schema=BODY_SCHEMA)
     t = root.table("body", required=True)
     assert t is not None
     particle = t.number("particle", positive=True)
@@ -204,6 +204,8 @@ def load_body(path: str | Path) -> Body:
     readers = t.tables("blocks")
     if not readers:
         raise t.error("blocks", "expected at least one [[body.blocks]], got none")
+    if len(readers) > MAX_BLOCKS:
+        raise t.error("blocks", f"expected at most {MAX_BLOCKS} blocks, got {len(readers)}")
     for i, b in enumerate(readers):
         name = b.string("name", f"block{i}")
         lower = b.vector("min", 3)

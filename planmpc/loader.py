@@ -10,11 +10,19 @@ from __future__ import annotations
 
 import difflib
 import math
-import tomllib
 from pathlib import Path as FilePath
 from typing import Any
 
-from ._tables import TableReader, check_number, check_vector
+from ._tables import TableReader, check_number, check_vector, read_toml_file
+from .ranges import (
+    MAX_LOADS,
+    MAX_PATCHES,
+    MAX_PATH_LENGTH,
+    MAX_SECTIONS,
+    MAX_WAYPOINTS,
+    MIN_SECTION_LENGTH,
+    range_of,
+)
 from .body import Load, load_body
 from .errors import InputError
 from .geometry import ArcSpec, LineSpec, Path, SectionSpec, build_path, fillet_waypoints
@@ -25,6 +33,28 @@ from .surface import Patch, Surface
 
 #: Directory of the bundled problem files (shipped as package data).
 PROBLEMS_DIR = FilePath(__file__).parent / "problems"
+
+#: The keys each table of a problem file may hold (unknown keys are reported first, with a did-you-mean).
+SCHEMA: dict[str, tuple[str, ...]] = {
+    "": ("name", "description", "robot", "limits", "path", "surface", "loads", "sim", "sensors"),
+    "robot": (
+        "preset", "mass", "yaw_inertia", "lr", "lf", "track", "wheel_radius", "cg_height", "wheel_inertia",
+        "castor_rolling_resistance", "body", "motor", "tyre",
+    ),
+    "robot.motor": (
+        "voltage_max", "resistance", "inductance", "torque_constant", "gear_ratio", "current_max",
+        "viscous_friction", "coulomb_friction",
+    ),
+    "robot.tyre": ("slip_stiffness", "relaxation_length", "speed_floor"),
+    "limits": ("v_max", "a_max", "omega_max", "alpha_max", "j_max"),
+    "path": ("start", "heading_deg", "v_start", "v_end", "sections", "waypoints", "corner_radius", "leg_v_max", "corner_v_max"),
+    "path.sections[]": ("type", "length", "to", "radius", "turn_deg", "v_max"),
+    "surface": ("mu", "patches"),
+    "surface.patches[]": ("s", "mu"),
+    "loads[]": ("mass", "position", "at_s", "until_s"),
+    "sim": ("control_period", "max_step", "goal_tolerance", "lost_distance", "time_margin", "window", "load_pickup"),
+    "sensors": ("encoder_counts", "pose_rate", "pose_noise", "heading_noise", "gyro_noise", "accel_noise"),
+}
 
 #: Tolerance (m) for "lies on the path" checks of patches and loads.
 _ON_PATH_TOL = 1e-9
@@ -46,6 +76,9 @@ def resolve_problem(name_or_path: str | FilePath) -> FilePath:
     candidate = FilePath(name_or_path)
     if candidate.is_file():
         return candidate
+    if candidate.exists():
+        kind = "a directory" if candidate.is_dir() else "a device, pipe or socket"
+        raise InputError(f"expected a problem file, got {kind}", file=candidate)
     bundled = bundled_problems()
     if str(name_or_path) in bundled:
         return bundled[str(name_or_path)]
@@ -57,17 +90,11 @@ def resolve_problem(name_or_path: str | FilePath) -> FilePath:
 
 
 def read_toml(path: FilePath) -> dict[str, Any]:
-    """Parse a TOML file; every failure is an :class:`InputError` naming the file."""
-    try:
-        text = path.read_text(encoding="utf-8")
-    except FileNotFoundError:
-        raise InputError("no such file", file=path) from None
-    except (OSError, UnicodeDecodeError) as exc:
-        raise InputError(f"cannot read: {exc}", file=path) from None
-    try:
-        return tomllib.loads(text)
-    except tomllib.TOMLDecodeError as exc:
-        raise InputError(f"TOML syntax error: {exc}", file=path) from None
+    """Parse a TOML file; every failure is an :class:`InputError` naming the file.
+
+    Only regular files of at most :data:`planmpc.ranges.MAX_FILE_BYTES` are read.
+    """
+    return read_toml_file(path)
 
 
 def load_problem(name_or_path: str | FilePath) -> Problem:
@@ -78,7 +105,7 @@ def load_problem(name_or_path: str | FilePath) -> Problem:
 
 def parse_problem(data: dict[str, Any], path: FilePath) -> Problem:
     """Validate parsed TOML ``data`` read from ``path`` into a :class:`Problem`."""
-    root = TableReader(data, path)
+    root = TableReader(data, path, schema=SCHEMA)
     name = root.string("name", path.stem)
     description = root.string("description", "")
     robot = _robot(root.table("robot"), path)
@@ -87,7 +114,10 @@ def parse_problem(data: dict[str, Any], path: FilePath) -> Problem:
     assert path_t is not None
     path_spec, geometry = _path(path_t)
     surface = _surface(root.table("surface"), geometry)
-    loads = tuple(_load(t, geometry) for t in root.tables("loads"))
+    load_readers = root.tables("loads")
+    if len(load_readers) > MAX_LOADS:
+        raise root.error("loads", f"expected at most {MAX_LOADS} loads, got {len(load_readers)}")
+    loads = tuple(_load(t, geometry) for t in load_readers)
     sim = _sim(root.table("sim"))
     sensors = _sensors(root.table("sensors"))
     root.finish()
@@ -104,6 +134,12 @@ def parse_problem(data: dict[str, Any], path: FilePath) -> Problem:
         sensors=sensors,
         source=str(path),
     )
+
+
+def _short(value: Any) -> str:
+    """``repr(value)``, cut to 60 characters (a message stays one readable line)."""
+    text = repr(value)
+    return text if len(text) <= 60 else text[:57] + "..."
 
 
 # -- robot -------------------------------------------------------------------
@@ -211,7 +247,10 @@ def _path(t: TableReader) -> tuple[PathSpec, Path]:
     if has_sections:
         start = t.vector("start", 2, (0.0, 0.0))
         heading = math.radians(t.number("heading_deg", 0.0))
-        specs = tuple(_section(s) for s in t.tables("sections"))
+        readers = t.tables("sections")
+        if len(readers) > MAX_SECTIONS:
+            raise t.error("sections", f"expected at most {MAX_SECTIONS} sections, got {len(readers)}")
+        specs = tuple(_section(s) for s in readers)
         if not specs:
             raise t.error("sections", "expected at least one section, got none")
         spec = PathSpec(start, heading, v_start, v_end, specs)
@@ -225,8 +264,31 @@ def _path(t: TableReader) -> tuple[PathSpec, Path]:
         geometry = build_path(spec.start, spec.heading, spec.sections)
     except InputError as exc:
         raise exc.located(t.file, t.prefix) from None
+    _check_lengths(t, geometry, has_waypoints)
     t.finish()
     return spec, geometry
+
+
+def _check_lengths(t: TableReader, geometry: Path, waypoints: bool) -> None:
+    """Every section at least :data:`MIN_SECTION_LENGTH` long, the path at most :data:`MAX_PATH_LENGTH`."""
+    lengths = geometry.section_lengths
+    short = [i for i, length in enumerate(lengths) if not length >= MIN_SECTION_LENGTH]
+    if short:
+        i = short[0]
+        sec = geometry.sections[i]
+        if waypoints:
+            raise t.error(
+                "corner_radius" if sec.kind == "line" else "waypoints",
+                f"the path's section {i} ({sec.kind}) is {lengths[i]:.3g} m long; expected every leg left between "
+                f"corners and every corner arc at least {MIN_SECTION_LENGTH:g} m long (change the corner radius or the waypoints)",
+            )
+        what = "radius * turn" if sec.kind == "arc" else "length"
+        key = f"sections[{i}].{'turn_deg' if sec.kind == 'arc' else 'length'}"
+        raise t.error(key, f"expected a {sec.kind} at least {MIN_SECTION_LENGTH:g} m long, got {what} = {lengths[i]:.3g} m")
+    if len(geometry) > MAX_SECTIONS:
+        raise t.error("waypoints", f"expected at most {MAX_SECTIONS} sections after filleting, got {len(geometry)}")
+    if not geometry.length <= MAX_PATH_LENGTH:
+        raise t.error(None, f"expected a path at most {MAX_PATH_LENGTH:g} m long, got {geometry.length:.6g} m")
 
 
 def _section(t: TableReader) -> SectionSpec:
@@ -251,7 +313,7 @@ def _section(t: TableReader) -> SectionSpec:
 
 
 def _per_item(t: TableReader, key: str, count: int, *, required: bool) -> tuple[float | None, ...]:
-    """A key that is one positive number or an array of ``count`` of them."""
+    """A key that is one positive number or an array of ``count`` of them (each in its documented range)."""
     if not t.has(key):
         if required and count > 0:
             raise t.error(key, f"missing: expected a positive number or an array of {count}")
@@ -259,20 +321,27 @@ def _per_item(t: TableReader, key: str, count: int, *, required: bool) -> tuple[
         return (None,) * count
     value = t.raw(key)
     fail = lambda msg: t.error(key, msg)  # noqa: E731
+    within = range_of(t.key(key))
     if isinstance(value, list):
         values = check_vector(value, count, fail)
         for i, v in enumerate(values):
             if not v > 0:
                 raise t.error(key, f"item {i}: expected a positive number, got {v!r}")
+            check_number(v, lambda msg, i=i: t.error(key, f"item {i}: {msg}"), within=within)
         return values
-    return (check_number(value, fail, positive=True),) * count
+    return (check_number(value, fail, positive=True, within=within),) * count
 
 
 def _waypoint_spec(t: TableReader, v_start: float, v_end: float) -> PathSpec:
     raw = t.raw("waypoints")
     if not isinstance(raw, list) or len(raw) < 2:
-        raise t.error("waypoints", f"expected an array of at least 2 points [x, y], got {raw!r}")
-    points = tuple(check_vector(p, 2, lambda msg, j=j: t.error(f"waypoints[{j}]", msg)) for j, p in enumerate(raw))
+        raise t.error("waypoints", f"expected an array of at least 2 points [x, y], got {_short(raw)}")
+    if len(raw) > MAX_WAYPOINTS:
+        raise t.error("waypoints", f"expected at most {MAX_WAYPOINTS} waypoints, got {len(raw)}")
+    within = range_of(t.key("waypoints"))
+    points = tuple(
+        check_vector(p, 2, lambda msg, j=j: t.error(f"waypoints[{j}]", msg), within=within) for j, p in enumerate(raw)
+    )
     n_corners = len(points) - 2
     radii = _per_item(t, "corner_radius", n_corners, required=True)
     leg_caps = _per_item(t, "leg_v_max", len(points) - 1, required=False)
@@ -305,10 +374,15 @@ def _surface(t: TableReader | None, path: Path) -> Surface:
         return Surface()
     mu = t.number("mu", 0.8, positive=True)
     patches = []
-    for p in t.tables("patches"):
+    readers = t.tables("patches")
+    if len(readers) > MAX_PATCHES:
+        raise t.error("patches", f"expected at most {MAX_PATCHES} patches, got {len(readers)}")
+    for p in readers:
         s0, s1 = p.vector("s", 2)
         if not (0.0 <= s0 < s1 <= path.length + _ON_PATH_TOL):
             raise p.error("s", f"expected 0 <= s[0] < s[1] <= path length {path.length:.6g} m, got [{s0:g}, {s1:g}]")
+        if not min(s1, path.length) - s0 >= MIN_SECTION_LENGTH:
+            raise p.error("s", f"expected a patch at least {MIN_SECTION_LENGTH:g} m long, got [{s0:g}, {s1:g}]")
         patches.append(Patch(s0, min(s1, path.length), p.number("mu", positive=True)))
         p.finish()
     t.finish()

@@ -95,9 +95,9 @@ def test_option_misuse_is_bad_input(argv, capsys):
 
 @pytest.mark.parametrize("argv", [["--grid", "0"], ["--grid", "x"], ["--solver", "slow"]])
 def test_bad_option_values_exit_2(argv, capsys):
-    with pytest.raises(SystemExit) as info:
-        main(["compare", "paper-fig4", *argv])
-    assert info.value.code == 2
+    assert main(["compare", "paper-fig4", *argv]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and err.startswith("planmpc: error: planmpc compare: argument --")
 
 
 def test_optimal_plan_and_compare_import_neither_casadi_nor_matplotlib():

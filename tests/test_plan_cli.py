@@ -51,7 +51,7 @@ def test_jerk_inf_equals_heuristic(capsys):
 def test_plan_csv_and_plot(tmp_path, capsys):
     assert main(["plan", "warehouse", "--csv", str(tmp_path / "t.csv"), "--plot", str(tmp_path / "p.png")]) == 0
     rows = list(csv.DictReader((tmp_path / "t.csv").open()))
-    assert float(rows[-1]["s"]) == pytest.approx(34.283, abs=1e-3)
+    assert float(rows[-1]["s_m"]) == pytest.approx(34.283, abs=1e-3)
     assert (tmp_path / "p.png").read_bytes()[:4] == b"\x89PNG"
     assert "warehouse: heuristic profile" in capsys.readouterr().out
 
@@ -67,9 +67,9 @@ def test_infeasible_start_exits_3_with_reason(tmp_path, capsys):
 
 @pytest.mark.parametrize("argv", [["--jerk", "-1", "--profile", "ruckig"], ["--jerk", "abc"], ["--profile", "fastest"]])
 def test_bad_options_exit_2(argv, capsys):
-    with pytest.raises(SystemExit) as info:
-        main(["plan", "paper-fig4", *argv])
-    assert info.value.code == 2
+    assert main(["plan", "paper-fig4", *argv]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and err.startswith("planmpc: error: planmpc plan: argument --")
 
 
 def test_jerk_without_ruckig_is_bad_input(capsys):

@@ -12,7 +12,7 @@ from hypothesis import assume, given, settings
 from planmpc.loader import load_problem
 from planmpc.planning import plan_heuristic
 from planmpc.planning.ruckig_profile import plan_ruckig
-from planmpc.planning.trajectory import CSV_COLUMNS, Trajectory
+from planmpc.planning.trajectory import CSV_HEADER, Trajectory
 
 from .strategies import problems
 
@@ -77,8 +77,8 @@ def test_csv_export(tmp_path, fig4):
     _, traj = fig4
     f = traj.to_csv(tmp_path / "traj.csv", dt=0.05)
     rows = list(csv.reader(f.open()))
-    assert tuple(rows[0]) == CSV_COLUMNS
+    assert tuple(rows[0]) == CSV_HEADER
     assert len(rows) - 1 == math.ceil(traj.duration / 0.05 - 1e-9) + 1
     last = dict(zip(rows[0], map(float, rows[-1])))
-    assert last["t"] == pytest.approx(traj.duration, abs=1e-6)
-    assert last["v"] == pytest.approx(0.0, abs=1e-9)
+    assert last["t_s"] == pytest.approx(traj.duration, abs=1e-6)
+    assert last["v_m_per_s"] == pytest.approx(0.0, abs=1e-9)

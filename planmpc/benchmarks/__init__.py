@@ -20,15 +20,27 @@ SUITES: tuple[str, ...] = (
 )
 
 
+#: The suites' short names (``bench --only``): the module names without ``suite_``.
+SUITE_NAMES: tuple[str, ...] = tuple(name.removeprefix("suite_") for name in SUITES)
+
+
 def run_all(quick: bool = False, only: str | None = None) -> list[BenchResult]:
-    """Run every suite (or those whose module name contains ``only``)."""
+    """Run every suite, or only the one named ``only`` (one of :data:`SUITE_NAMES`).
+
+    Raises
+    ------
+    ValueError
+        For a name that is not a suite's.
+    """
+    if only is not None and only not in SUITE_NAMES:
+        raise ValueError(f"expected one of {', '.join(SUITE_NAMES)}, got {only!r}")
     results: list[BenchResult] = []
     for name in SUITES:
-        if only and only not in name:
+        if only and name != f"suite_{only}":
             continue
         progress(f"suite {name} ({'quick' if quick else 'full'})")
         results.extend(importlib.import_module(f"{__name__}.{name}").run(quick))
     return results
 
 
-__all__ = ["BenchResult", "SUITES", "format_table", "run_all"]
+__all__ = ["BenchResult", "SUITES", "SUITE_NAMES", "format_table", "run_all"]

@@ -10,7 +10,6 @@ suite reports the failure instead of a time.
 
 from __future__ import annotations
 
-import sys
 import time
 from dataclasses import asdict, dataclass
 from typing import Any, Callable
@@ -47,7 +46,9 @@ class BenchResult:
 
 def progress(message: str) -> None:
     """One progress line on stderr."""
-    print(f"[bench] {message}", file=sys.stderr, flush=True)
+    from ..progress import note
+
+    note("bench", message)
 
 
 def _summary(times_ms: list[float]) -> tuple[float, float]:

@@ -26,10 +26,37 @@ def print_json(obj: Any) -> None:
 
 
 def plot_target(args: argparse.Namespace) -> Path | None:
-    """The ``--plot`` file, checked writable before any work, or None."""
+    """The ``--plot`` file, checked (writable, a known format by its suffix) before any work, or None."""
+    from ..files import check_figure_file
+
+    return check_figure_file(args.plot) if getattr(args, "plot", None) else None
+
+
+def csv_target(args: argparse.Namespace) -> Path | None:
+    """The ``--csv`` file, checked writable before any work, or None."""
     from ..files import check_writable
 
-    return check_writable(args.plot) if getattr(args, "plot", None) else None
+    return check_writable(args.csv, key="--csv") if getattr(args, "csv", None) else None
+
+
+#: Largest ``--seed`` (numpy's seeds are 32-bit words; larger ones would be folded).
+MAX_SEED = 2**32 - 1
+
+
+def parse_seed(text: str) -> int:
+    """``--seed``: a whole number from 0 to 2^32 - 1."""
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a whole number from 0 to {MAX_SEED}, got {text!r}") from None
+    if not 0 <= value <= MAX_SEED:
+        raise argparse.ArgumentTypeError(f"expected a whole number from 0 to {MAX_SEED}, got {text!r}")
+    return value
+
+
+def add_seed(p: argparse.ArgumentParser) -> None:
+    """The ``--seed N`` option of the commands that simulate."""
+    p.add_argument("--seed", type=parse_seed, default=0, metavar="N", help=f"seed of the sensor noise, 0 to {MAX_SEED} (default 0)")
 
 
 def add_json_plot(p: argparse.ArgumentParser, *, plot: bool = True) -> None:

@@ -21,6 +21,8 @@ def cmd_bench(args: argparse.Namespace) -> int:
 def register(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("bench", help="solve-time benchmarks (median and p95 per call, ratios to baselines)")
     p.add_argument("--quick", action="store_true", help="the CI-sized run (fewer repetitions and sizes)")
-    p.add_argument("--only", metavar="SUITE", help="run only the suites whose name contains SUITE")
+    from ..benchmarks import SUITE_NAMES
+
+    p.add_argument("--only", choices=SUITE_NAMES, help="run only this suite")
     p.add_argument("--json", action="store_true", help="print one JSON object on stdout")
     p.set_defaults(func=cmd_bench)

@@ -5,8 +5,7 @@ from __future__ import annotations
 import argparse
 
 from . import Infeasible, add_json_plot, add_problem, plot_target, print_json
-from ..errors import InputError
-from .plan import add_optimal_options, parse_jerk
+from .plan import MAX_JERK, add_optimal_options, grid_error, parse_jerk
 
 
 def cmd_compare(args: argparse.Namespace) -> int:
@@ -20,7 +19,7 @@ def cmd_compare(args: argparse.Namespace) -> int:
     try:
         cmp = compare_profiles(problem, grid=args.grid, solver=args.solver, jerk=args.jerk)
     except GridTooSmall as exc:
-        raise InputError(str(exc), key="--grid") from None
+        raise grid_error(problem, exc) from None
     if cmp.failures:
         raise Infeasible(f"{problem.name}: " + "; ".join(cmp.failures))
     summary = compare_summary(cmp)
@@ -38,7 +37,10 @@ def cmd_compare(args: argparse.Namespace) -> int:
 def register(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("compare", help="heuristic, ruckig and optimal profiles side by side, checked against every limit")
     add_problem(p)
-    p.add_argument("--jerk", type=parse_jerk, metavar="J", help="jerk limit of the ruckig profile (m/s^3, or inf; default [limits] j_max)")
-    add_optimal_options(p, default_grid=True)
+    p.add_argument(
+        "--jerk", type=parse_jerk, metavar="J",
+        help=f"jerk limit of the ruckig profile (m/s^3, up to {MAX_JERK:g}, or inf; default [limits] j_max)",
+    )
+    add_optimal_options(p, default_solver=True)
     add_json_plot(p)
     p.set_defaults(func=cmd_compare)

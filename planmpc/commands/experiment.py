@@ -3,16 +3,16 @@
 from __future__ import annotations
 
 import argparse
-import sys
 
-from . import Infeasible, add_problem, print_json
+from ..progress import note
+from . import Infeasible, add_problem, add_seed, print_json
 
 #: The main job's problem and output directory.
 DEMO_PROBLEM, DEMO_OUT = "paper-course", "planmpc-out"
 
 
 def _progress(message: str) -> None:
-    print(f"[experiment] {message}", file=sys.stderr, flush=True)
+    note("experiment", message)
 
 
 def run(problem_name: str, out: str, seed: int, as_json: bool) -> int:
@@ -20,9 +20,10 @@ def run(problem_name: str, out: str, seed: int, as_json: bool) -> int:
     from ..experiment import experiment_metrics, metrics_table, run_experiment
     from ..files import check_output_dir
     from ..loader import load_problem
+    from ..report.experiment_report import EXPERIMENT_FILES
     from ..sim.simulator import NoPlan
 
-    out_dir = check_output_dir(out)
+    out_dir = check_output_dir(out, EXPERIMENT_FILES)
     problem = load_problem(problem_name)
     try:
         result = run_experiment(problem, seed=seed, progress=_progress)
@@ -53,12 +54,12 @@ def register(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("experiment", help="the paper's experiment: low vs nmpc vs combined on one problem, figures and report")
     add_problem(p)
     p.add_argument("--out", default="planmpc-out", metavar="DIR", help="output directory (default ./planmpc-out)")
-    p.add_argument("--seed", type=int, default=0, help="seed of the sensor noise (default 0)")
+    add_seed(p)
     p.add_argument("--json", action="store_true", help="print the metrics as one JSON object")
     p.set_defaults(func=cmd_experiment)
 
     p = sub.add_parser("demo", help=f"the main job: the experiment on {DEMO_PROBLEM} into ./{DEMO_OUT}")
     p.add_argument("--out", default=DEMO_OUT, metavar="DIR", help=f"output directory (default ./{DEMO_OUT})")
-    p.add_argument("--seed", type=int, default=0, help="seed of the sensor noise (default 0)")
+    add_seed(p)
     p.add_argument("--json", action="store_true", help="print the metrics as one JSON object")
     p.set_defaults(func=cmd_demo)

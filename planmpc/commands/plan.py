@@ -6,57 +6,80 @@ import argparse
 import math
 
 from ..errors import InputError
-from . import Infeasible, add_json_plot, add_problem, plot_target, print_json
+from . import Infeasible, add_json_plot, add_problem, csv_target, plot_target, print_json
 
 #: Profiles ``plan --profile`` offers.
 PROFILES = ("heuristic", "ruckig", "optimal")
+#: Largest finite ``--jerk`` (m/s^3): the range of ``[limits] j_max``; ``inf`` means no jerk limit.
+MAX_JERK = 1e5
+#: ``--dt`` range (s) and the most rows a ``plan --csv`` writes.
+DT_RANGE = (1e-4, 60.0)
+MAX_CSV_ROWS = 10_000_000
 
 
 def parse_jerk(text: str) -> float:
-    """``--jerk``: a positive number or ``inf``."""
+    """``--jerk``: a positive number up to :data:`MAX_JERK`, or ``inf``."""
     try:
         value = float(text)
     except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a positive number or inf, got {text!r}") from None
-    if not value > 0 or math.isnan(value):
-        raise argparse.ArgumentTypeError(f"expected a positive number or inf, got {text!r}")
+        raise argparse.ArgumentTypeError(f"expected a positive number up to {MAX_JERK:g}, or inf, got {text!r}") from None
+    if not (0 < value <= MAX_JERK or value == math.inf):
+        raise argparse.ArgumentTypeError(f"expected a positive number up to {MAX_JERK:g}, or inf (no jerk limit), got {text!r}")
+    return value
+
+
+def parse_dt(text: str) -> float:
+    """``--dt``: a sample period from 1e-4 to 60 s."""
+    lo, hi = DT_RANGE
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a number of seconds from {lo:g} to {hi:g}, got {text!r}") from None
+    if not lo <= value <= hi:
+        raise argparse.ArgumentTypeError(f"expected a number of seconds from {lo:g} to {hi:g}, got {text!r}")
     return value
 
 
 def parse_grid(text: str) -> int:
-    """``--grid``: a positive whole number of grid intervals."""
+    """``--grid``: a positive whole number of grid intervals (at most a million)."""
     try:
         value = int(text)
     except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a positive whole number, got {text!r}") from None
-    if value < 1:
-        raise argparse.ArgumentTypeError(f"expected a positive whole number, got {text!r}")
+        raise argparse.ArgumentTypeError(f"expected a whole number from 1 to 1000000, got {text!r}") from None
+    if not 1 <= value <= 1_000_000:
+        raise argparse.ArgumentTypeError(f"expected a whole number from 1 to 1000000, got {text!r}")
     return value
 
 
-def add_optimal_options(p: argparse.ArgumentParser, default_grid: bool = False) -> None:
-    """``--grid N`` and ``--solver fast|exact`` of the optimal profile (defaults set when ``default_grid``)."""
-    from ..planning.optimal import DEFAULT_GRID, OPTIMAL_SOLVERS
+def add_optimal_options(p: argparse.ArgumentParser, default_solver: bool = False) -> None:
+    """``--grid N`` and ``--solver fast|exact`` of the optimal profile."""
+    from ..planning.optimal import DEFAULT_GRID, INTERVALS_PER_PIECE, OPTIMAL_SOLVERS
 
     p.add_argument(
-        "--grid", type=parse_grid, metavar="N", default=DEFAULT_GRID if default_grid else None,
-        help=f"grid intervals of the optimal profile (default {DEFAULT_GRID})",
+        "--grid", type=parse_grid, metavar="N", default=None,
+        help=f"grid intervals of the optimal profile (default {DEFAULT_GRID}, or {INTERVALS_PER_PIECE} per piece "
+        "on paths with more pieces)",
     )
     p.add_argument(
-        "--solver", choices=OPTIMAL_SOLVERS, default="fast" if default_grid else None,
+        "--solver", choices=OPTIMAL_SOLVERS, default="fast" if default_solver else None,
         help="optimal profile solver: fast reachability passes or exact ipopt (default fast)",
     )
 
 
 def plan_optimal_checked(problem: object, grid: int | None, solver: str | None) -> object:
-    """:func:`~planmpc.planning.optimal.plan_optimal`, a grid too small for the path being bad input."""
+    """:func:`~planmpc.planning.optimal.plan_optimal`; a ``--grid`` too small for the path is bad input."""
     from ..planning.grid import GridTooSmall
-    from ..planning.optimal import DEFAULT_GRID, plan_optimal
+    from ..planning.optimal import plan_optimal
 
     try:
-        return plan_optimal(problem, grid or DEFAULT_GRID, solver or "fast")  # type: ignore[arg-type]
+        return plan_optimal(problem, grid, solver or "fast")  # type: ignore[arg-type]
     except GridTooSmall as exc:
-        raise InputError(str(exc), key="--grid") from None
+        raise grid_error(problem, exc) from None
+
+
+def grid_error(problem: object, exc: Exception) -> InputError:
+    """The bad-input error of a ``--grid`` smaller than the problem's number of pieces."""
+    return InputError(f"{exc}: give a larger --grid or leave it out", file=getattr(problem, "source", None), key="--grid")
 
 
 def make_plan(problem: object, args: argparse.Namespace) -> object:
@@ -81,19 +104,29 @@ def make_plan(problem: object, args: argparse.Namespace) -> object:
 
 
 def cmd_plan(args: argparse.Namespace) -> int:
-    from ..files import check_writable
     from ..loader import load_problem
     from ..report.summary import format_plan_summary, plan_summary
 
     plot = plot_target(args)
-    csv = check_writable(args.csv) if args.csv else None
+    csv = csv_target(args)
+    if args.dt is not None and csv is None:
+        raise InputError("--dt is the sample period of --csv: give --csv FILE too", key="--dt")
     problem = load_problem(args.problem)
     plan = make_plan(problem, args)
     if not plan.ok:  # type: ignore[attr-defined]
         raise Infeasible(f"{problem.name}: {plan.message}")  # type: ignore[attr-defined]
+    dt = 0.01 if args.dt is None else args.dt
+    if csv is not None:
+        rows = plan.trajectory.duration / dt + 2  # type: ignore[attr-defined]
+        if rows > MAX_CSV_ROWS:
+            raise InputError(
+                f"the CSV would have {rows:.3g} rows (more than {MAX_CSV_ROWS:g}) for a {plan.trajectory.duration:.6g} s "  # type: ignore[attr-defined]
+                f"profile: give --dt {plan.trajectory.duration / (MAX_CSV_ROWS - 2):.2g} or more",  # type: ignore[attr-defined]
+                key="--dt",
+            )
     summary = plan_summary(problem, plan)  # type: ignore[arg-type]
     if csv is not None:
-        plan.trajectory.to_csv(csv, dt=args.dt)  # type: ignore[attr-defined]
+        plan.trajectory.to_csv(csv, dt=dt)  # type: ignore[attr-defined]
     if plot is not None:
         from ..report.plan_figure import plot_plan
 
@@ -109,9 +142,15 @@ def register(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("plan", help="path and velocity profile")
     add_problem(p)
     p.add_argument("--profile", choices=PROFILES, default="heuristic", help="which planner (default: heuristic)")
-    p.add_argument("--jerk", type=parse_jerk, metavar="J", help="jerk limit for --profile ruckig (m/s^3, or inf; default [limits] j_max)")
+    p.add_argument(
+        "--jerk", type=parse_jerk, metavar="J",
+        help=f"jerk limit for --profile ruckig (m/s^3, up to {MAX_JERK:g}, or inf; default [limits] j_max)",
+    )
     p.add_argument("--csv", metavar="FILE", help="write the trajectory sampled every --dt seconds")
-    p.add_argument("--dt", type=float, default=0.01, help="CSV sample period (s, default 0.01)")
+    p.add_argument(
+        "--dt", type=parse_dt, default=None, metavar="DT",
+        help=f"CSV sample period (s, {DT_RANGE[0]:g} to {DT_RANGE[1]:g}; default 0.01)",
+    )
     add_optimal_options(p)
     add_json_plot(p)
     p.set_defaults(func=cmd_plan)

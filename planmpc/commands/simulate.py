@@ -3,27 +3,21 @@
 from __future__ import annotations
 
 import argparse
-import sys
 
-from . import Infeasible, add_json_plot, add_problem, plot_target, print_json
+from ..progress import note
+from . import Infeasible, add_json_plot, add_problem, add_seed, csv_target, plot_target, print_json
 
 
 def _progress(t: float, limit: float) -> None:
-    print(f"[simulate] t = {t:.0f} s of at most {limit:.0f} s", file=sys.stderr, flush=True)
+    note("simulate", f"t = {t:.0f} s of at most {limit:.0f} s")
 
 
 def cmd_simulate(args: argparse.Namespace) -> int:
-    from ..files import check_writable
     from ..loader import load_problem
     from ..sim.simulator import NoPlan, simulate
 
-    from ..control.registry import CONTROLLER_NAMES
-    from ..errors import InputError
-
-    if args.controller not in CONTROLLER_NAMES:
-        raise InputError(f"expected one of {', '.join(CONTROLLER_NAMES)}, got {args.controller!r}", key="--controller")
     plot = plot_target(args)
-    csv = check_writable(args.csv) if args.csv else None
+    csv = csv_target(args)
     problem = load_problem(args.problem)
     try:
         result = simulate(
@@ -49,13 +43,14 @@ def cmd_simulate(args: argparse.Namespace) -> int:
 def register(sub: argparse._SubParsersAction) -> None:
     from ..control.registry import CONTROLLERS
 
-    choices = ", ".join(f"{name}: {desc}" for name, (_, desc) in CONTROLLERS.items())
+    described = "; ".join(f"{name}: {desc}" for name, (_, desc) in CONTROLLERS.items())
     p = sub.add_parser("simulate", help="closed-loop simulation of the robot on a problem's path")
     add_problem(p)
     p.add_argument(
-        "--controller", default="combined", metavar="NAME", help=f"the controller ({choices}); default combined"
+        "--controller", default="combined", choices=tuple(CONTROLLERS),
+        help=f"the controller (default combined). {described}",
     )
-    p.add_argument("--seed", type=int, default=0, help="seed of the sensor noise (default 0)")
+    add_seed(p)
     p.add_argument(
         "--nmpc-mode",
         choices=("rti", "converged", "opti"),

@@ -7,7 +7,7 @@ from dataclasses import dataclass
 from ..problem import Problem
 from .constraints import Constraint, build_constraints
 from .heuristic import plan_heuristic
-from .optimal import DEFAULT_GRID, OptimalSolver, plan_optimal
+from .optimal import OptimalSolver, plan_optimal
 from .pieces import build_pieces
 from .result import ProfileKind, VelocityPlan
 from .ruckig_profile import plan_ruckig
@@ -47,9 +47,12 @@ class Comparison:
 
 
 def compare_profiles(
-    problem: Problem, grid: int = DEFAULT_GRID, solver: OptimalSolver = "fast", jerk: float | None = None
+    problem: Problem, grid: int | None = None, solver: OptimalSolver = "fast", jerk: float | None = None
 ) -> Comparison:
     """Plan ``problem`` with the heuristic, ruckig (``jerk``, default ``limits.j_max``) and the optimum.
+
+    ``grid`` is the optimal profile's number of intervals (None: its default,
+    :func:`~planmpc.planning.optimal.auto_grid`).
 
     Every profile found is checked on a dense sampling by
     :func:`~planmpc.planning.violations.check_profile` against the same limits.

@@ -43,8 +43,15 @@ FloatArray = NDArray[np.float64]
 OptimalSolver = Literal["fast", "exact"]
 #: The solvers ``plan --solver`` offers.
 OPTIMAL_SOLVERS: tuple[OptimalSolver, ...] = ("fast", "exact")
-#: Default number of grid intervals.
+#: Default number of grid intervals (paths with more than a quarter as many pieces get :func:`auto_grid`).
 DEFAULT_GRID = 1000
+#: Grid intervals per piece on paths with many pieces.
+INTERVALS_PER_PIECE = 4
+
+
+def auto_grid(n_pieces: int) -> int:
+    """The grid size used when none is given: :data:`DEFAULT_GRID`, or four intervals per piece if that is more."""
+    return max(DEFAULT_GRID, INTERVALS_PER_PIECE * n_pieces)
 #: |a| (m/s^2) below which an interval counts as cruising in the section table.
 _CRUISE_TOL = 1e-6
 
@@ -65,9 +72,10 @@ class OptimalSetup:
     constraints: tuple[Constraint, ...]
 
     @staticmethod
-    def build(problem: Problem, n: int = DEFAULT_GRID) -> "OptimalSetup":
-        """Pieces, constraints and a grid of ``n`` intervals for ``problem``."""
+    def build(problem: Problem, n: int | None = None) -> "OptimalSetup":
+        """Pieces, constraints and a grid of ``n`` intervals for ``problem`` (None: :func:`auto_grid`)."""
         pieces = build_pieces(problem)
+        n = auto_grid(len(pieces)) if n is None else n
         return OptimalSetup(problem, pieces, build_grid(pieces, n), build_constraints(problem, pieces))
 
     def solve(self, solver: OptimalSolver = "fast") -> GridProfile:
@@ -82,7 +90,7 @@ class OptimalSetup:
         raise ValueError(f"solver must be one of {OPTIMAL_SOLVERS}, got {solver!r}")
 
 
-def plan_optimal(problem: Problem, grid: int = DEFAULT_GRID, solver: OptimalSolver = "fast") -> VelocityPlan:
+def plan_optimal(problem: Problem, grid: int | None = None, solver: OptimalSolver = "fast") -> VelocityPlan:
     """The traction-aware time-optimal profile of ``problem``.
 
     Parameters
@@ -90,7 +98,9 @@ def plan_optimal(problem: Problem, grid: int = DEFAULT_GRID, solver: OptimalSolv
     problem
         The problem.
     grid
-        Number of grid intervals N (at least the number of pieces).
+        Number of grid intervals N (at least the number of pieces); None:
+        :func:`auto_grid` (1000, or four per piece on paths with more than
+        250 pieces).
     solver
         ``"fast"`` (reachability passes) or ``"exact"`` (ipopt).
 

@@ -26,8 +26,15 @@ from ..geometry import Path
 
 FloatArray = NDArray[np.float64]
 
-#: Columns of :meth:`Trajectory.to_csv`, in order.
+#: The sample's quantities :meth:`Trajectory.to_csv` writes, in order (:class:`TrajectorySample` fields).
 CSV_COLUMNS = ("t", "s", "v", "a", "jerk", "x", "y", "heading", "curvature", "omega", "alpha", "omega_r", "omega_l")
+#: The SI unit of each column, as its CSV header name carries it (``heading`` -> ``heading_rad``).
+CSV_UNITS = {
+    "t": "s", "s": "m", "v": "m_per_s", "a": "m_per_s2", "jerk": "m_per_s3", "x": "m", "y": "m", "heading": "rad",
+    "curvature": "per_m", "omega": "rad_per_s", "alpha": "rad_per_s2", "omega_r": "rad_per_s", "omega_l": "rad_per_s",
+}
+#: The header of :meth:`Trajectory.to_csv`: each quantity's name with its unit.
+CSV_HEADER = tuple(f"{name}_{CSV_UNITS[name]}" for name in CSV_COLUMNS)
 
 
 @dataclass(frozen=True)
@@ -273,12 +280,19 @@ class Trajectory:
         return self.path.section_index(0.5 * (self.s0 + self._s_end))
 
     def to_csv(self, file: str | FilePath, dt: float = 0.01) -> FilePath:
-        """Write the trajectory sampled every ``dt`` s with :data:`CSV_COLUMNS`."""
+        """Write the trajectory sampled every ``dt`` s: a header :data:`CSV_HEADER` (names with units), 9 digits.
+
+        The file is written under a temporary name and renamed when complete
+        (:func:`planmpc.files.atomic_open`): an interrupted write leaves the
+        old file or none.
+        """
+        from ..files import atomic_open
+
         sample = self.sample(dt)
         file = FilePath(file)
-        with file.open("w", newline="", encoding="utf-8") as fh:
+        with atomic_open(file, "w", newline="", encoding="utf-8") as fh:
             writer = csv.writer(fh)
-            writer.writerow(CSV_COLUMNS)
+            writer.writerow(CSV_HEADER)
             cols = [sample.column(c) for c in CSV_COLUMNS]
             for row in zip(*cols):
                 writer.writerow([f"{x:.9g}" for x in row])

@@ -9,6 +9,7 @@ import numpy as np
 
 from ..experiment import CONTROLLERS, MU_TOLERANCE, ExperimentResult, experiment_metrics, metrics_table, patch_table
 from ..sim.result import SimResult
+from ..problem import Problem
 from . import style
 from .path_figure import draw_path
 
@@ -192,31 +193,72 @@ def report_markdown(result: ExperimentResult, figures: dict[str, str]) -> str:
     for title, name in figures.items():
         lines += [f"### {title}", "", f"![{title}]({name})", ""]
     lines += [
-        "Reproduce: `planmpc experiment " + (p.source or p.name) + f" --seed {result.seed}`.",
+        "Reproduce: `planmpc experiment " + _problem_argument(p) + f" --seed {result.seed}`.",
         "",
     ]
     return "\n".join(lines)
 
 
-def write_experiment(result: ExperimentResult, out: FilePath) -> list[FilePath]:
-    """Write the figures, ``metrics.md``, ``metrics.json`` and ``report.md`` into ``out``."""
+#: The files :func:`write_experiment` writes (``mu_estimate.png`` only with the combined controller).
+EXPERIMENT_FILES = (
+    "tracks.png", "wheel_speeds.png", "displacement_error.png", "speed.png", "mu_estimate.png",
+    "metrics.md", "metrics.json", "report.md",
+)
+
+
+def _problem_argument(problem: Problem) -> str:
+    """How to name the problem on a command line: a bundled problem by its name, a file by its path as given."""
+    from ..loader import bundled_problems
+
+    source = problem.source
+    bundled = bundled_problems()
+    if source is None or (problem.name in bundled and FilePath(source) == bundled[problem.name]):
+        return problem.name
+    stem = FilePath(source).stem
+    if stem in bundled and FilePath(source).resolve() == bundled[stem].resolve():
+        return stem
+    return source
+
+
+def write_experiment(result: ExperimentResult, out: str | FilePath) -> list[FilePath]:
+    """Write the figures, ``metrics.md``, ``metrics.json`` and ``report.md`` into the directory ``out``.
+
+    ``out`` is created if needed (with its parents). Everything is written
+    into a temporary sibling directory that replaces ``out`` only once
+    complete (:func:`planmpc.files.staged_directory`), so an interrupted
+    run leaves the previous run's files untouched. An existing ``out`` may
+    hold only files of :data:`EXPERIMENT_FILES` (it is replaced whole).
+
+    Returns
+    -------
+    list of Path
+        The files written, under ``out``.
+
+    Raises
+    ------
+    InputError
+        When ``out`` cannot be written or holds other files.
+    """
+    from ..files import staged_directory
+
     out = FilePath(out)
-    figures = {"Tracks over the path (Figs. 9a, 10a)": "tracks.png"}
-    written = [plot_tracks(result, out / "tracks.png")]
-    written.append(plot_wheel_speeds(result, out / "wheel_speeds.png"))
-    figures["Wheel speeds over a chosen section (Figs. 9b, 10b)"] = "wheel_speeds.png"
-    written.append(plot_errors(result, out / "displacement_error.png"))
-    figures["Displacement error (Figs. 9c, 10c)"] = "displacement_error.png"
-    written.append(plot_speeds(result, out / "speed.png"))
-    figures["Speed along the path"] = "speed.png"
-    if "combined" in result.runs:
-        written.append(plot_mu_estimate(result, out / "mu_estimate.png"))
-        figures["Friction estimate against the true mu"] = "mu_estimate.png"
-    (out / "metrics.md").write_text(metrics_table(result) + ("\n\n" + patch_table(result) if result.patches else "") + "\n")
-    (out / "metrics.json").write_text(json.dumps(experiment_metrics(result), indent=2, allow_nan=False) + "\n")
-    (out / "report.md").write_text(report_markdown(result, figures))
-    written += [out / "metrics.md", out / "metrics.json", out / "report.md"]
-    return written
+    with staged_directory(out, EXPERIMENT_FILES) as stage:
+        figures = {"Tracks over the path (Figs. 9a, 10a)": "tracks.png"}
+        names = [plot_tracks(result, stage / "tracks.png").name]
+        names.append(plot_wheel_speeds(result, stage / "wheel_speeds.png").name)
+        figures["Wheel speeds over a chosen section (Figs. 9b, 10b)"] = "wheel_speeds.png"
+        names.append(plot_errors(result, stage / "displacement_error.png").name)
+        figures["Displacement error (Figs. 9c, 10c)"] = "displacement_error.png"
+        names.append(plot_speeds(result, stage / "speed.png").name)
+        figures["Speed along the path"] = "speed.png"
+        if "combined" in result.runs:
+            names.append(plot_mu_estimate(result, stage / "mu_estimate.png").name)
+            figures["Friction estimate against the true mu"] = "mu_estimate.png"
+        (stage / "metrics.md").write_text(metrics_table(result) + ("\n\n" + patch_table(result) if result.patches else "") + "\n")
+        (stage / "metrics.json").write_text(json.dumps(experiment_metrics(result), indent=2, allow_nan=False) + "\n")
+        (stage / "report.md").write_text(report_markdown(result, figures))
+        names += ["metrics.md", "metrics.json", "report.md"]
+    return [out / name for name in names]
 
 
-__all__ = ["CONTROLLERS", "write_experiment"]
+__all__ = ["CONTROLLERS", "EXPERIMENT_FILES", "write_experiment"]

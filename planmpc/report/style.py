@@ -30,9 +30,18 @@ def figure(*args: Any, **kwargs: Any) -> tuple[Any, Any]:
 
 
 def save(fig: Any, file: str | Path) -> Path:
-    """Write ``fig`` to ``file`` (format from the suffix) and close it."""
+    """Write ``fig`` to ``file`` (format from the suffix) atomically, and close it.
+
+    The figure is written under a temporary name and renamed when complete:
+    an interrupted write leaves the old file or none.
+    """
+    from ..files import atomic_path
+
     file = Path(file)
-    with plt.rc_context(RC):
-        fig.savefig(file, bbox_inches="tight")
-    plt.close(fig)
+    fmt = file.suffix.lstrip(".").lower() or "png"
+    try:
+        with plt.rc_context(RC), atomic_path(file) as tmp:
+            fig.savefig(tmp, bbox_inches="tight", format=fmt)
+    finally:
+        plt.close(fig)
     return file

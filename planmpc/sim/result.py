@@ -1,7 +1,7 @@
 """The outcome of one closed-loop run: status, metrics, and the time series.
 
 ``SimResult.as_dict()`` is the ``simulate --json`` object of
-../shared/spec/cli.md; ``SimLog.to_csv`` writes ``simulate --csv``. Neither
+docs/cli.md; ``SimLog.to_csv`` writes ``simulate --csv``. Neither
 contains wall-clock times, so a seed determines both exactly.
 """
 
@@ -56,11 +56,17 @@ class SimLog:
         return self.data.shape[0]
 
     def to_csv(self, file: str | FilePath) -> FilePath:
-        """Write the log: the spec's columns first, then the others; 9 significant digits."""
+        """Write the log: the spec's columns first, then the others; 9 significant digits.
+
+        Units are in docs/cli.md. Written under a temporary name and renamed
+        when complete: an interrupted write leaves the old file or none.
+        """
+        from ..files import atomic_open
+
         file = FilePath(file)
         order = [*CSV_REQUIRED, *(c for c in self.columns if c not in CSV_REQUIRED)]
         idx = [self.columns.index(c) for c in order]
-        with file.open("w", newline="", encoding="utf-8") as fh:
+        with atomic_open(file, "w", newline="", encoding="utf-8") as fh:
             writer = csv.writer(fh)
             writer.writerow(order)
             for row in self.data[:, idx]:
