@@ -180,10 +180,21 @@ def _tables(doc: Any) -> list[tuple[Any, ...]]:
 def mutate(rng: random.Random, doc: dict[str, Any], workdir: Path) -> tuple[dict[str, Any], str]:
     """One mutation of ``doc`` (in place); returns the document and what was done."""
     kind = rng.choices(
-        ["value", "delete", "extra", "misspell", "nest", "huge", "body", "sections", "patches"],
-        weights=[30, 8, 6, 8, 4, 5, 4, 8, 4],
+        ["tweak", "value", "delete", "extra", "misspell", "nest", "huge", "body", "sections", "patches", "loads"],
+        weights=[40, 20, 6, 4, 6, 3, 5, 3, 8, 5, 4],
     )[0]
     leaves = _leaves(doc)
+    if kind == "tweak":  # a plausible number: the planners and the checker run on it
+        numbers = [p for p in leaves if isinstance(_get(doc, p), (int, float)) and not isinstance(_get(doc, p), bool)]
+        if numbers:
+            path = rng.choice(numbers)
+            old = _get(doc, path)
+            new = old * 10.0 ** rng.uniform(-1.5, 1.5) if old else rng.uniform(0, 3)
+            if isinstance(old, int) and rng.random() < 0.5:
+                new = int(new)
+            _set(doc, path, new)
+            return doc, f"tweak {path} = {new!r}"
+        kind = "value"
     if kind == "value" and leaves:
         path = rng.choice(leaves)
         new = _replacement(rng, _get(doc, path))
@@ -248,6 +259,19 @@ def mutate(rng: random.Random, doc: dict[str, Any], workdir: Path) -> tuple[dict
                 {"s": [rng.uniform(0, 5), rng.uniform(5, 10)], "mu": rng.choice([1e-300, 0.01, 0.1, 0.5, 1e300])} for _ in range(n)
             ]
             return doc, f"patches x{n}"
+    if kind == "loads":
+        loads = doc.setdefault("loads", [])
+        if isinstance(loads, list):
+            load = {
+                "mass": rng.choice([1.0, 40.0, 400.0, 4000.0]),
+                "position": [rng.uniform(-0.6, 0.6), rng.uniform(-0.6, 0.6), rng.uniform(0, 1)],
+                "at_s": rng.choice([0.0, 1e-9, 1.0, 3.0]),
+            }
+            loads.append(load)
+            doc.setdefault("sim", {})
+            if isinstance(doc["sim"], dict) and rng.random() < 0.5:
+                doc["sim"]["load_pickup"] = "at_rest"
+            return doc, f"load {load}"
     return doc, "none"
 
 

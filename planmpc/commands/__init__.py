@@ -19,6 +19,11 @@ class Infeasible(Exception):
     """Raised by a command whose well-formed problem has no solution (exit status 3)."""
 
 
+def warn(message: str) -> None:
+    """One line ``planmpc: warning: ...`` on stderr (results stay on stdout)."""
+    print(f"planmpc: warning: {message}", file=sys.stderr)
+
+
 def print_json(obj: Any) -> None:
     """Write one JSON object on stdout (NaN and inf are refused: they are not JSON)."""
     json.dump(obj, sys.stdout, indent=2, allow_nan=False)

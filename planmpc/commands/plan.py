@@ -6,7 +6,7 @@ import argparse
 import math
 
 from ..errors import InputError
-from . import Infeasible, add_json_plot, add_problem, csv_target, plot_target, print_json
+from . import Infeasible, add_json_plot, add_problem, csv_target, plot_target, print_json, warn
 
 #: Profiles ``plan --profile`` offers.
 PROFILES = ("heuristic", "ruckig", "optimal")
@@ -124,17 +124,24 @@ def cmd_plan(args: argparse.Namespace) -> int:
                 f"profile: give --dt {plan.trajectory.duration / (MAX_CSV_ROWS - 2):.2g} or more",  # type: ignore[attr-defined]
                 key="--dt",
             )
-    summary = plan_summary(problem, plan)  # type: ignore[arg-type]
+    from ..planning.violations import check_profile
+    from ..report.summary import friction_warning
+
+    check = check_profile(problem, plan.trajectory)  # type: ignore[arg-type, attr-defined]
+    summary = plan_summary(problem, plan, check)  # type: ignore[arg-type]
     if csv is not None:
         plan.trajectory.to_csv(csv, dt=dt)  # type: ignore[attr-defined]
     if plot is not None:
         from ..report.plan_figure import plot_plan
 
-        plot_plan(problem, plan, plot)  # type: ignore[arg-type]
+        plot_plan(problem, plan, plot, check=check)  # type: ignore[arg-type]
     if args.json:
         print_json(summary)
     else:
         print(format_plan_summary(summary))
+    warning = friction_warning(summary["friction_use_max"], summary["friction_use_max_at_s"], f"the {args.profile} profile")
+    if warning:
+        warn(warning)
     return 0
 
 

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import argparse
 
-from . import add_json_plot, add_problem, plot_target, print_json
+from . import add_json_plot, add_problem, plot_target, print_json, warn
 
 
 def cmd_problems(args: argparse.Namespace) -> int:
@@ -27,9 +27,15 @@ def cmd_check(args: argparse.Namespace) -> int:
     from ..loader import load_problem
     from ..report.summary import format_problem_summary, problem_summary
 
+    from ..planning import plan_heuristic
+    from ..planning.violations import check_profile
+    from ..report.summary import friction_warning
+
     plot = plot_target(args)
     problem = load_problem(args.problem)
-    summary = problem_summary(problem)
+    heuristic = plan_heuristic(problem)
+    check = check_profile(problem, heuristic.trajectory) if heuristic.trajectory is not None else None
+    summary = problem_summary(problem, check)
     if plot is not None:
         from ..report.path_figure import plot_problem
 
@@ -39,6 +45,11 @@ def cmd_check(args: argparse.Namespace) -> int:
     else:
         print(format_problem_summary(summary))
         print(f"ok: {problem.source}")
+    warning = friction_warning(
+        summary["heuristic_friction_use_max"], summary["heuristic_friction_use_max_at_s"], "the heuristic profile"
+    )
+    if warning:
+        warn(warning)
     return 0
 
 

@@ -34,7 +34,7 @@ from ..problem import Problem
 from .constraints import AccelBox, Constraint, SpeedCap, build_constraints
 from .grid import Grid, build_grid
 from .pieces import Pieces, build_pieces
-from .reachability import GridProfile, solve_fast
+from .reachability import GridProfile, solve_fast, standstill_check
 from .result import PlanStatus, SectionTable, VelocityPlan
 from .trajectory import Trajectory
 
@@ -81,6 +81,9 @@ class OptimalSetup:
     def solve(self, solver: OptimalSolver = "fast") -> GridProfile:
         """The grid profile by the chosen solver."""
         b0, b1 = self.problem.v_start**2, self.problem.v_end**2
+        stuck = standstill_check(self.constraints)
+        if stuck:
+            return GridProfile(PlanStatus.INFEASIBLE, stuck)
         if solver == "fast":
             return solve_fast(self.grid, self.constraints, b0, b1)
         if solver == "exact":

@@ -359,6 +359,38 @@ def _newton(
     return y, MAX_NEWTON, False
 
 
+#: Why a constraint can leave no acceleration even at standstill, for the infeasibility message.
+_STANDSTILL_REASON = {
+    "friction": "a driven wheel or the castor carries no weight there, or friction cannot hold the robot (check the loads' positions)",
+    "current": "the motors' current cannot hold the robot there (check the loads and current_max)",
+    "voltage": "the motors' voltage cannot hold the robot there (check the loads and voltage_max)",
+}
+
+
+def standstill_check(constraints: Sequence[Constraint]) -> str:
+    """Why some piece admits no acceleration even standing still ("" when every piece does).
+
+    Such a piece has no admissible speed at all, so no profile crosses it;
+    the passes would report it as an end speed out of reach, which reads as
+    a contradiction ("at most 0 m/s" against a v_start of 0).
+    """
+    pieces = constraints[0].pieces
+    n = len(pieces)
+    idx = np.arange(n)
+    zero = np.zeros(n)
+    for c in constraints:
+        empty = c.interval(zero, idx).empty
+        if np.any(empty):
+            k = int(np.flatnonzero(empty)[0])
+            mass = pieces.props[k].mass
+            why = _STANDSTILL_REASON.get(c.name, f"the {c.name} limit admits none")
+            return (
+                f"from s = {pieces.start[k]:.4g} m to {pieces.end[k]:.4g} m ({mass:.4g} kg with the loads on board) "
+                f"no acceleration keeps the {c.name} limit, even at standstill: {why}"
+            )
+    return ""
+
+
 def solve_fast(grid: Grid, constraints: Sequence[Constraint], b_start: float, b_end: float) -> GridProfile:
     """The time-optimal b at the grid nodes by the backward and forward passes.
 

@@ -13,7 +13,7 @@ from ..problem import Problem
 from . import style
 from .path_figure import draw_path
 
-COLORS = {"low": "tab:red", "fixed": "tab:brown", "nmpc": "tab:orange", "combined": "tab:green"}
+COLORS = style.CONTROLLER_COLORS
 LABELS = {
     "low": "low level only (paper Fig. 9)",
     "fixed": "fixed-gain PID",
@@ -39,9 +39,7 @@ def plot_tracks(result: ExperimentResult, file: FilePath) -> FilePath:
             ax.plot(np.where(slip, log["x"], np.nan), np.where(slip, log["y"], np.nan), color="magenta", lw=3.0, alpha=0.6, label="a wheel slips")
         verdict = "reached the goal" if run.completed else f"did not finish ({run.status.value})"
         ax.set_title(f"{_label(name)}\nmax error {run.error_max:.2f} m, {verdict}")
-        handles, labels = ax.get_legend_handles_labels()
-        unique = dict(zip(labels, handles))
-        ax.legend(unique.values(), unique.keys(), loc="best", fontsize=7)
+        style.legend_outside(ax, where="below", ncol=2, fontsize=7)
     fig.suptitle(f"{result.problem.name}: path tracking over a floor that changes friction (seed {result.seed})")
     fig.tight_layout()
     return style.save(fig, file)
@@ -83,24 +81,36 @@ def plot_wheel_speeds(result: ExperimentResult, file: FilePath, section: int | N
     i = chosen_section(result) if section is None else section
     s0, s1 = float(path.boundaries[i]), float(path.boundaries[i + 1])
     runs = result.runs
-    fig, axes = style.figure(len(runs), 1, figsize=(10.0, 3.2 * len(runs)), squeeze=False)
+    fig, axes = style.figure(len(runs), 1, figsize=(10.0, 3.0 * len(runs) + 0.6), squeeze=False, sharex=True, sharey=True)
+    right, left = style.WHEEL_COLORS["right"], style.WHEEL_COLORS["left"]
+    slips = []
     for ax, (name, run) in zip(axes[:, 0], runs.items()):
         log = run.log
         on = _window(run, s0, s1)
         t = log["t"][on]
-        ax.plot(t, log["ctrl_ref_r"][on], color="tab:blue", ls="--", lw=1.0, label="right, reference")
-        ax.plot(t, log["omega_r"][on], color="tab:blue", lw=1.5, label="right, actual")
-        ax.plot(t, log["ctrl_ref_l"][on], color="tab:purple", ls="--", lw=1.0, label="left, reference")
-        ax.plot(t, log["omega_l"][on], color="tab:purple", lw=1.5, label="left, actual")
-        slip = (log["slipping"] > 0)[on]
+        t = t - t[0] if len(t) else t  # time since the robot entered the window: the panels share one axis
+        ax.plot(t, log["ctrl_ref_r"][on], color=right, ls="--", lw=1.0, label="right, reference")
+        ax.plot(t, log["omega_r"][on], color=right, lw=1.5, label="right, actual")
+        ax.plot(t, log["ctrl_ref_l"][on], color=left, ls="--", lw=1.0, label="left, reference")
+        ax.plot(t, log["omega_l"][on], color=left, lw=1.5, label="left, actual")
+        slips.append((ax, t, (log["slipping"] > 0)[on]))
+        ax.set_ylabel("wheel speed (rad/s)")
+        ax.set_title(f"{_label(name)}", fontsize=9)
+    for ax, t, slip in slips:  # shaded over the shared y range, once every panel has drawn
         if slip.any():
             lo, hi = ax.get_ylim()
             ax.fill_between(t, lo, hi, where=slip, color="magenta", alpha=0.12, lw=0, label="a wheel slips")
             ax.set_ylim(lo, hi)
-        ax.set_ylabel("wheel speed (rad/s)")
-        ax.set_title(f"{_label(name)}: section {i} ({path.sections[i].kind}, s {s0:.1f}-{s1:.1f} m, 0.5 m either side)")
-        ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.18), ncol=5, fontsize=7)
-    axes[-1, 0].set_xlabel("time t (s)")
+    handles, labels = {}, {}
+    for ax, _, _ in slips:
+        for h, lab in zip(*ax.get_legend_handles_labels()):
+            handles.setdefault(lab, h)
+    axes[0, 0].legend(handles.values(), handles.keys(), loc="lower center", bbox_to_anchor=(0.5, 1.18), ncol=5, fontsize=7)
+    axes[-1, 0].set_xlabel("time since entering the window (s)")
+    fig.suptitle(
+        f"{result.problem.name}: wheel speeds over section {i} ({path.sections[i].kind}, s {s0:.1f}-{s1:.1f} m, "
+        "0.5 m either side)"
+    )
     fig.tight_layout()
     return style.save(fig, file)
 
@@ -122,7 +132,7 @@ def plot_errors(result: ExperimentResult, file: FilePath) -> FilePath:
     ax.set_xlabel("time t (s)")
     ax.set_ylabel("distance to the path (m)")
     ax.set_title(f"{result.problem.name}: displacement error")
-    ax.legend(loc="upper left", fontsize=8)
+    style.legend_outside(ax, where="below", ncol=2, fontsize=8)
     return style.save(fig, file)
 
 
@@ -144,7 +154,7 @@ def plot_mu_estimate(result: ExperimentResult, file: FilePath) -> FilePath:
     ax.set_ylabel("friction coefficient mu (-)")
     ax.set_ylim(0, 1.1 * result.problem.surface.mu)
     ax.set_title(f"{result.problem.name}: friction estimate of the combined controller")
-    ax.legend(loc="lower right", fontsize=8)
+    style.legend_outside(ax, where="below", ncol=4, fontsize=8)
     return style.save(fig, file)
 
 
@@ -158,7 +168,7 @@ def plot_speeds(result: ExperimentResult, file: FilePath) -> FilePath:
     ax.set_xlabel("arc length s (m)")
     ax.set_ylabel("forward speed u (m/s)")
     ax.set_title(f"{result.problem.name}: speed along the path (the combined controller slows down where it learned low mu)")
-    ax.legend(loc="lower center", fontsize=8, ncol=2)
+    style.legend_outside(ax, where="below", ncol=4, fontsize=8)
     return style.save(fig, file)
 
 

@@ -16,15 +16,14 @@ def draw_path(ax: Any, problem: Problem, *, label_sections: bool = True, patch_w
     path = problem.path
     s = path.sample(0.02)
     pts = path.at(s)
-    cmap = style.plt.get_cmap("Blues_r")
+    shades = style.patch_colors([q.mu for q in problem.surface.patches], problem.surface.mu)
     for k, patch in enumerate(problem.surface.patches):
         ss = np.linspace(patch.s_start, patch.s_end, max(2, int((patch.s_end - patch.s_start) / 0.02)))
         pp = path.at(ss)
         nx, ny = -np.sin(pp.heading), np.cos(pp.heading)
         poly_x = np.concatenate([pp.x + patch_width * nx, (pp.x - patch_width * nx)[::-1]])
         poly_y = np.concatenate([pp.y + patch_width * ny, (pp.y - patch_width * ny)[::-1]])
-        shade = cmap(0.15 + 0.7 * min(1.0, patch.mu / max(problem.surface.mu, 1e-9)))
-        ax.fill(poly_x, poly_y, color=shade, alpha=0.55, lw=0, label=f"patch mu = {patch.mu:g}")
+        ax.fill(poly_x, poly_y, color=shades[patch.mu], alpha=0.6, lw=0, label=f"patch mu = {patch.mu:g}")
         mid = path.at(0.5 * (patch.s_start + patch.s_end))
         ax.annotate(
             f"mu {patch.mu:g}", (float(mid.x), float(mid.y)), xytext=(8, -12), textcoords="offset points", fontsize=8, color="navy"
@@ -60,7 +59,5 @@ def plot_problem(problem: Problem, file: str | FilePath) -> FilePath:
     fig, ax = style.figure(figsize=(7.5, 6.0))
     draw_path(ax, problem)
     ax.set_title(f"{problem.name}: {len(problem.path)} sections, {problem.path.length:.2f} m")
-    handles, labels = ax.get_legend_handles_labels()
-    unique = dict(zip(labels, handles))
-    ax.legend(unique.values(), unique.keys(), loc="best")
+    style.legend_outside(ax)
     return style.save(fig, file)

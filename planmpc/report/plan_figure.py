@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 from pathlib import Path as FilePath
-from typing import Any, Sequence
+from typing import TYPE_CHECKING, Any, Sequence
 
 import numpy as np
 
@@ -11,6 +11,9 @@ from ..planning.bounds import problem_bounds
 from ..planning.result import VelocityPlan
 from ..problem import Problem
 from . import style
+
+if TYPE_CHECKING:
+    from ..planning.violations import ProfileCheck
 
 PROFILE_COLORS = {"heuristic": "tab:blue", "ruckig": "tab:orange", "optimal": "tab:green"}
 
@@ -30,14 +33,44 @@ def draw_patches_s(ax: Any, problem: Problem) -> None:
         ax.axvspan(p.s_start, p.s_end, color="tab:cyan", alpha=0.15, lw=0, label="friction patch" if i == 0 else None)
 
 
-def plot_plan(problem: Problem, plan: VelocityPlan, file: str | FilePath, others: Sequence[VelocityPlan] = ()) -> FilePath:
-    """Write the plan figure: v(s), v(t) and the path coloured by speed."""
+def draw_friction_use(ax: Any, problem: Problem, check: "ProfileCheck", color: str, label: str) -> None:
+    """Friction use along s with the slip line at 1 and each patch shaded and labelled with its mu."""
+    shades = style.patch_colors([q.mu for q in problem.surface.patches], problem.surface.mu)
+    for q in problem.surface.patches:
+        ax.axvspan(q.s_start, q.s_end, color=shades[q.mu], alpha=0.35, lw=0, label=f"patch mu = {q.mu:g}")
+    use = np.minimum(check.friction_use, 10.0)
+    ax.plot(check.s, use, color=color, lw=1.4, label=f"{label}: max {check.friction_use_max:.2f}")
+    ax.axhline(1.0, color="crimson", lw=1.2, ls="--", label="slip begins (friction use 1)")
+    top = max(1.2, 1.1 * float(use.max()))
+    for q in problem.surface.patches:
+        ax.annotate(f"mu {q.mu:g}", (0.5 * (q.s_start + q.s_end), top * 0.97), ha="center", va="top", fontsize=7, color="navy")
+    ax.set_ylim(0.0, top)
+    ax.set_xlim(0.0, problem.path.length)
+    ax.set_xlabel("arc length s (m)")
+    ax.set_ylabel("friction use (-)")
+    ax.set_title(f"friction use along the path (floor mu {problem.surface.mu:g}; quasi-static model, worse wheel)")
+
+
+def plot_plan(
+    problem: Problem,
+    plan: VelocityPlan,
+    file: str | FilePath,
+    others: Sequence[VelocityPlan] = (),
+    check: "ProfileCheck | None" = None,
+) -> FilePath:
+    """Write the plan figure: v(s), the friction use along s, v(t) and the path coloured by speed.
+
+    ``check`` is the checker's verdict on the plan (computed when not given).
+    """
     from matplotlib.collections import LineCollection
+
+    from ..planning.violations import check_profile
 
     traj = plan.trajectory
     assert traj is not None
-    fig, axes = style.figure(3, 1, figsize=(9.0, 12.0), gridspec_kw={"height_ratios": [1, 1, 1.5]})
-    ax_s, ax_t, ax_p = axes
+    check = check if check is not None else check_profile(problem, traj)
+    fig, axes = style.figure(4, 1, figsize=(9.0, 15.5), gridspec_kw={"height_ratios": [1, 0.8, 1, 1.5]})
+    ax_s, ax_f, ax_t, ax_p = axes
     sample = traj.sample(min(0.01, traj.duration / 2000))
     color = PROFILE_COLORS.get(plan.profile, "k")
     draw_patches_s(ax_s, problem)
@@ -52,6 +85,9 @@ def plot_plan(problem: Problem, plan: VelocityPlan, file: str | FilePath, others
     ax_s.set_title(f"{problem.name}: {plan.profile} profile, {problem.path.length:.2f} m in {traj.duration:.2f} s")
     ax_s.set_ylim(0, max(problem.limits.v_max, float(sample.v.max())) * 1.12)
     ax_s.legend(loc="upper center", bbox_to_anchor=(0.5, -0.16), ncol=5)
+
+    draw_friction_use(ax_f, problem, check, color, f"{plan.profile} profile")
+    style.legend_outside(ax_f, where="below", ncol=4, below=-0.28)
 
     t_b = traj.time_at_s(problem.path.boundaries)
     for t in t_b[1:-1]:
@@ -80,6 +116,6 @@ def plot_plan(problem: Problem, plan: VelocityPlan, file: str | FilePath, others
     ax_p.set_ylabel("y (m)")
     ax_p.set_title("path coloured by speed")
     fig.colorbar(lc, ax=ax_p, label="speed v (m/s)", shrink=0.8)
-    ax_p.legend(loc="best")
+    style.legend_outside(ax_p, where="below", ncol=3)
     fig.tight_layout()
     return style.save(fig, file)

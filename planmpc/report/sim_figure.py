@@ -20,7 +20,7 @@ def plot_simulation(problem: Problem, result: SimResult, file: str | FilePath) -
 
     Panels: (a) the reference path over the surface patches and the actual
     track of the reference point (coloured where a wheel slips); (b) wheel
-    speeds, reference (the trajectory's) and actual, both wheels; (c) the
+    speeds, reference (what the controller commanded the wheels) and actual, both wheels; (c) the
     true longitudinal slip ratios; (d) the displacement error against time.
     Load events are marked in (b)-(d).
     """
@@ -35,24 +35,29 @@ def plot_simulation(problem: Problem, result: SimResult, file: str | FilePath) -
 
     draw_path(ax_path, problem, label_sections=False)
     x, y = log["x"], log["y"]
-    ax_path.plot(x, y, color="tab:blue", lw=1.4, label="actual track (axle midpoint)")
+    color = style.CONTROLLER_COLORS.get(result.controller, "tab:blue")
+    ax_path.plot(x, y, color=color, lw=1.4, label="actual track (axle midpoint)")
     slipping = log["slipping"] > 0
     if slipping.any():
-        ax_path.plot(np.where(slipping, x, np.nan), np.where(slipping, y, np.nan), color="red", lw=2.6, label="a wheel slipping")
-    ax_path.plot([x[-1]], [y[-1]], "x", color="tab:blue", ms=9, mew=2, label="end")
-    handles, labels = ax_path.get_legend_handles_labels()
-    unique = dict(zip(labels, handles))
-    ax_path.legend(unique.values(), unique.keys(), loc="best", fontsize=7)
+        ax_path.plot(np.where(slipping, x, np.nan), np.where(slipping, y, np.nan), color="magenta", lw=3.0, alpha=0.6, label="a wheel slips")
+    ax_path.plot([x[-1]], [y[-1]], "x", color=color, ms=9, mew=2, label="end")
+    style.legend_outside(ax_path, where="below", ncol=3, fontsize=7)
     verdict = "completed" if result.completed else result.status.value
     ax_path.set_title(f"{result.problem}, {result.controller}: {verdict}, max error {100 * result.error_max:.1f} cm")
 
-    ax_w.plot(t, log["ref_omega_r"], color="tab:red", lw=1.0, ls="--", label="right, reference")
-    ax_w.plot(t, log["omega_r"], color="tab:red", lw=1.2, label="right, actual")
-    ax_w.plot(t, log["ref_omega_l"], color="tab:green", lw=1.0, ls="--", label="left, reference")
-    ax_w.plot(t, log["omega_l"], color="tab:green", lw=1.2, label="left, actual")
+    # The reference is what the controller commanded the wheels (the NMPC's, for nmpc and combined),
+    # not the original plan, which the high level re-times.
+    commanded = "ctrl_ref_r" in log.columns
+    ref_r, ref_l = ("ctrl_ref_r", "ctrl_ref_l") if commanded else ("ref_omega_r", "ref_omega_l")
+    right, left = style.WHEEL_COLORS["right"], style.WHEEL_COLORS["left"]
+    ax_w.plot(t, log[ref_r], color=right, lw=1.0, ls="--", label="right, reference")
+    ax_w.plot(t, log["omega_r"], color=right, lw=1.2, label="right, actual")
+    ax_w.plot(t, log[ref_l], color=left, lw=1.0, ls="--", label="left, reference")
+    ax_w.plot(t, log["omega_l"], color=left, lw=1.2, label="left, actual")
     ax_w.set_ylabel("wheel speed (rad/s)")
-    ax_w.legend(loc="best", ncol=2, fontsize=7)
-    ax_w.set_title("wheel angular velocities (reference: the planned trajectory's)")
+    style.legend_outside(ax_w, fontsize=7)
+    what = "the controller's commands" if commanded else "the planned trajectory's"
+    ax_w.set_title(f"wheel angular velocities (reference: {what})")
 
     # Below a walking pace the slip ratio's denominator is the speed floor and the ratio says little:
     # shown only where the wheel's rim or the body moves faster than SLOW.
@@ -60,17 +65,17 @@ def plot_simulation(problem: Problem, result: SimResult, file: str | FilePath) -
     moving = np.maximum(rim, np.abs(log["u"])) > SLOW
     slip_r = np.where(moving, log["slip_r"], np.nan)
     slip_l = np.where(moving, log["slip_l"], np.nan)
-    ax_s.plot(t, slip_r, color="tab:red", lw=1.0, label="right")
-    ax_s.plot(t, slip_l, color="tab:green", lw=1.0, label="left")
+    ax_s.plot(t, slip_r, color=right, lw=1.0, label="right")
+    ax_s.plot(t, slip_l, color=left, lw=1.0, label="left")
     ax_s.axhline(0.0, color="0.5", lw=0.6)
     both = np.concatenate([slip_r[moving], slip_l[moving]]) if moving.any() else np.zeros(1)
     span = max(0.05, min(1.05, 1.1 * float(np.max(np.abs(both)))))
     ax_s.set_ylim(-span, span)
     ax_s.set_ylabel("slip ratio (-)")
-    ax_s.legend(loc="best", fontsize=7)
+    style.legend_outside(ax_s, fontsize=7)
     ax_s.set_title(f"longitudinal slip (above {SLOW:g} m/s); slipping {result.slip_time:.2f} s in {result.slip_events} events")
 
-    ax_e.plot(t, 100 * log["error"], color="tab:purple", lw=1.2)
+    ax_e.plot(t, 100 * log["error"], color=color, lw=1.2)
     ax_e.set_ylabel("displacement error (cm)")
     ax_e.set_xlabel("time (s)")
     ax_e.set_title(f"distance to the path: rms {100 * result.error_rms:.1f} cm; final distance to the goal {100 * result.error_final:.1f} cm")

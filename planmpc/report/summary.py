@@ -5,6 +5,8 @@ from __future__ import annotations
 import math
 from typing import TYPE_CHECKING, Any
 
+import numpy as np
+
 from ..actuation import limit_check
 from ..body import Body, MassProperties, load_events
 from ..geometry import Arc, Pose, wrap_angle
@@ -12,6 +14,29 @@ from ..problem import Problem
 
 if TYPE_CHECKING:
     from ..planning.result import VelocityPlan
+    from ..planning.violations import ProfileCheck
+
+
+#: Friction use above which a profile is reported as slipping (1 up to the solvers' tolerance).
+SLIP_THRESHOLD = 1.0 + 1e-6
+
+
+def friction_fields(check: "ProfileCheck | None", prefix: str = "") -> dict[str, Any]:
+    """``friction_use_max`` (-) and ``friction_use_max_at_s`` (m) of a checked profile (None: no profile)."""
+    if check is None:
+        return {f"{prefix}friction_use_max": None, f"{prefix}friction_use_max_at_s": None}
+    k = int(np.argmax(check.friction_use))
+    return {f"{prefix}friction_use_max": check.friction_use_max, f"{prefix}friction_use_max_at_s": float(check.s[k])}
+
+
+def friction_warning(use: float | None, at_s: float | None, what: str) -> str:
+    """One line when a profile's friction use is above 1 ("" otherwise)."""
+    if use is None or at_s is None or not use > SLIP_THRESHOLD:
+        return ""
+    return (
+        f"{what} uses {use:.2f} of the available friction at s = {at_s:.2f} m: above 1 the quasi-static model "
+        "predicts that the wheels slip (plan --profile optimal keeps it at 1 or below)"
+    )
 
 
 def _pose(p: Pose) -> list[float]:
@@ -23,8 +48,10 @@ def mass_properties_dict(props: MassProperties) -> dict[str, Any]:
     return {"mass": props.mass, "cog": list(props.cog), "inertia": [list(row) for row in props.inertia]}
 
 
-def problem_summary(problem: Problem) -> dict[str, Any]:
-    """The ``check --json`` object: the spec's keys plus limits, surface, loads and the motor check."""
+def problem_summary(problem: Problem, heuristic_check: "ProfileCheck | None" = None) -> dict[str, Any]:
+    """The ``check --json`` object: the spec's keys plus limits, surface, loads, the motor check, and what
+    the paper's heuristic profile does to the floor (``heuristic_friction_use_max`` and where; null when
+    ``heuristic_check`` is None: no heuristic profile)."""
     sections = []
     for sec, spec in zip(problem.path.sections, problem.path_spec.sections):
         item: dict[str, Any] = {
@@ -74,6 +101,7 @@ def problem_summary(problem: Problem) -> dict[str, Any]:
             {"mass": ld.mass, "position": list(ld.position), "at_s": ld.at_s, "until_s": ld.until_s}
             for ld in problem.loads
         ],
+        **friction_fields(heuristic_check, "heuristic_"),
     }
 
 
@@ -115,6 +143,14 @@ def format_problem_summary(summary: dict[str, Any]) -> str:
     for ld in summary["loads"]:
         until = "the end" if ld["until_s"] is None else f"s = {ld['until_s']:g} m"
         lines.append(f"load: {ld['mass']:g} kg at {ld['position']} m from s = {ld['at_s']:g} m to {until}")
+    use = summary.get("heuristic_friction_use_max")
+    if use is None:
+        lines.append("friction use of the heuristic profile: none (the heuristic finds no profile)")
+    else:
+        verdict = "above 1: the wheels would slip" if use > SLIP_THRESHOLD else "within the friction circles"
+        lines.append(
+            f"friction use of the heuristic profile: max {use:.3f} at s = {summary['heuristic_friction_use_max_at_s']:.2f} m ({verdict})"
+        )
     return "\n".join(lines)
 
 
@@ -174,8 +210,9 @@ def format_mass_properties(summary: dict[str, Any]) -> str:
     return "\n".join(lines)
 
 
-def plan_summary(problem: Problem, plan: "VelocityPlan") -> dict[str, Any]:
-    """The ``plan --json`` object (spec keys plus junction speeds and planner info)."""
+def plan_summary(problem: Problem, plan: "VelocityPlan", check: "ProfileCheck | None" = None) -> dict[str, Any]:
+    """The ``plan --json`` object (spec keys plus junction speeds, planner info and, from ``check``, the
+    largest friction use and where; null without a check)."""
     traj = plan.trajectory
     assert traj is not None, "plan_summary needs a plan with a trajectory"
     peak = traj.extrema()
@@ -190,6 +227,7 @@ def plan_summary(problem: Problem, plan: "VelocityPlan") -> dict[str, Any]:
         "omega_steps": [float(x) for x in traj.omega_steps()],
         "junction_v": [float(x) for x in plan.junction_v],
         "info": {k: (None if isinstance(v, float) and not math.isfinite(v) else v) for k, v in plan.info.items()},
+        **friction_fields(check),
     }
 
 
@@ -217,6 +255,10 @@ def format_plan_summary(summary: dict[str, Any]) -> str:
     steps = summary["omega_steps"]
     if steps:
         lines.append("omega steps at the junctions (rad/s): " + ", ".join(f"{x:+.3f}" for x in steps))
+    use = summary.get("friction_use_max")
+    if use is not None:
+        verdict = "above 1: the wheels would slip" if use > SLIP_THRESHOLD else "within the friction circles"
+        lines.append(f"friction use: max {use:.3f} at s = {summary['friction_use_max_at_s']:.2f} m ({verdict})")
     return "\n".join(lines)
 
 
