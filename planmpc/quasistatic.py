@@ -21,7 +21,8 @@ Model and assumptions
 - The castor swivels freely: no horizontal force but the optional rolling
   resistance c N_c, opposite to the castor's velocity.
 - Newton-Euler in the plane with the yaw moment of the wheel forces about the
-  CoG (NOTES.md eq. 24, generalised to y_g != 0). The longitudinal wheel
+  CoG (the paper's eq. 24, (T/2)(F_xr - F_xl) - L_R (F_yr + F_yl) with CCW yaw,
+  generalised to y_g != 0). The longitudinal wheel
   forces are then determined; the split of the total lateral force between
   the two wheels is not (rigid axle). At the friction limit both tyres
   saturate, so the traction limit is that *some* split keeps both wheels in

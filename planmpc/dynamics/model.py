@@ -23,8 +23,9 @@ Model and assumptions
   Newton-Euler in the body frame about the CoG at (x_g, y_g, h):
   ``m a_G = sum F`` and ``I_z dr/dt = sum M_G`` with the CoG acceleration
   ``a_Gx = du/dt - v r - y_g dr/dt - x_g r^2``,
-  ``a_Gy = dv/dt + u r + x_g dr/dt - y_g r^2`` (NOTES.md eqs. 13-15, 24
-  generalised; the yaw moment is that of every contact force about the CoG).
+  ``a_Gy = dv/dt + u r + x_g dr/dt - y_g r^2`` (the paper's eqs. 13-15 with
+  the sign of u r in eq. 14 corrected, and its eq. 24 generalised: the yaw
+  moment is that of every contact force about the CoG).
 - Contacts: right wheel (0, -T/2), left wheel (0, +T/2), castor (wheelbase, 0).
   Driven wheels: transient slip and brush forces (:mod:`.tyre`). The castor
   swivels freely and instantly (no swivel dynamics): no horizontal force but

@@ -15,6 +15,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from ..body import MassProperties
 from .compile import compiled
+from .compile_notice import announce_compile
 from .integrator import period_function, substeps_for
 from .model import NX, NY, State
 from .params import MASS_INDEX, MU_INDEX, PlantParams
@@ -70,6 +71,8 @@ class Plant:
         self.substeps = substeps_for(params, period, max_step)
         self.step = self.period / self.substeps
         fun = period_function(self.substeps)
+        if compile:
+            announce_compile(fun, "the plant", 1)
         self.function = compiled(fun) if compile else fun
         self.state = np.array(state, dtype=float).reshape(NX)
         self.params = params.vector()

@@ -33,6 +33,9 @@ FloatArray = NDArray[np.float64]
 
 #: Largest time step (s) between samples inside a segment.
 DEFAULT_DT = 0.005
+#: Most samples of one check: a longer profile is sampled more coarsely inside its segments (both ends
+#: of every segment stay sampled), so that memory and time stay bounded (about 1 kB per sample).
+MAX_SAMPLES = 1_000_000
 #: Usage reported for an unbounded demand (a driven wheel without normal load has no friction at all).
 USAGE_CEILING = 1e6
 #: Samples are moved this far (m) into their segment to look up mu and the loads at segment ends.
@@ -64,9 +67,18 @@ class ProfileCheck:
         return name, self.violations[name]
 
 
+def sample_step(trajectory: Trajectory, dt: float = DEFAULT_DT) -> float:
+    """``dt``, or the larger step that keeps a check of ``trajectory`` within :data:`MAX_SAMPLES` samples."""
+    budget = MAX_SAMPLES - 2 * len(trajectory)
+    if budget <= 0 or trajectory.duration / dt <= budget:
+        return dt
+    return trajectory.duration / budget
+
+
 def dense_state(problem: Problem, trajectory: Trajectory, pieces: Pieces, dt: float = DEFAULT_DT) -> DenseState:
     """Samples of ``trajectory`` with the models evaluated (see the module docstring)."""
     T = trajectory.duration_k
+    dt = sample_step(trajectory, dt)
     count = np.maximum(2, np.ceil(T / dt).astype(int) + 1)
     seg = np.repeat(np.arange(len(T)), count)
     start = np.repeat(np.cumsum(count) - count, count)
@@ -128,7 +140,8 @@ def check_profile(
     constraints
         The limits (built from the problem when not given).
     dt
-        Largest time step between samples (s).
+        Largest time step between samples (s); widened on profiles so long
+        that it would need more than :data:`MAX_SAMPLES` samples.
     """
     if constraints is None:
         pieces = build_pieces(problem)

@@ -39,7 +39,7 @@ def plot_tracks(result: ExperimentResult, file: FilePath) -> FilePath:
             ax.plot(np.where(slip, log["x"], np.nan), np.where(slip, log["y"], np.nan), color="magenta", lw=3.0, alpha=0.6, label="a wheel slips")
         verdict = "reached the goal" if run.completed else f"did not finish ({run.status.value})"
         ax.set_title(f"{_label(name)}\nmax error {run.error_max:.2f} m, {verdict}")
-        style.legend_outside(ax, where="below", ncol=2, fontsize=7)
+        style.legend_outside(ax, where="below", ncol=2, below=-0.12, fontsize=7)
     fig.suptitle(f"{result.problem.name}: path tracking over a floor that changes friction (seed {result.seed})")
     fig.tight_layout()
     return style.save(fig, file)

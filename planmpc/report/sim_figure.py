@@ -41,7 +41,7 @@ def plot_simulation(problem: Problem, result: SimResult, file: str | FilePath) -
     if slipping.any():
         ax_path.plot(np.where(slipping, x, np.nan), np.where(slipping, y, np.nan), color="magenta", lw=3.0, alpha=0.6, label="a wheel slips")
     ax_path.plot([x[-1]], [y[-1]], "x", color=color, ms=9, mew=2, label="end")
-    style.legend_outside(ax_path, where="below", ncol=3, fontsize=7)
+    style.legend_outside(ax_path, where="below", ncol=3, below=-0.1, fontsize=7)
     verdict = "completed" if result.completed else result.status.value
     ax_path.set_title(f"{result.problem}, {result.controller}: {verdict}, max error {100 * result.error_max:.1f} cm")
 

@@ -21,6 +21,7 @@ import osqp
 import scipy.sparse as sp
 
 from ...dynamics.compile import compiled
+from ...dynamics.compile_notice import announce_compile
 from .ocp import Ocp, OcpParams
 from .solution import OcpSolution, SolveStatus
 
@@ -51,6 +52,8 @@ class RtiSolver:
         # library (cached on disk, see planmpc.dynamics.compile) is found again, and never confused.
         key = hashlib.sha1(repr((ocp.robot, ocp.limits, ocp.settings)).encode()).hexdigest()[:12]
         fn = ca.Function(f"nmpc_rti_{key}", [z, p], [ca.vertcat(*jac.nonzeros()), const, ca.vertcat(*hess.nonzeros()), grad0])
+        if compile:
+            announce_compile(fn, "the NMPC", 10)
         self._fn = compiled(fn) if compile else fn
         self._buf, self._trigger = self._fn.buffer()
         self._z_in = np.zeros(ocp.nz)
