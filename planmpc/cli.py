@@ -123,6 +123,11 @@ def _showwarning_one_line(message: Any, category: type[Warning], filename: str, 
     print(f"planmpc: warning: {text}", file=sys.stderr)
 
 
+def _showwarning_full(message: Any, category: type[Warning], filename: str, lineno: int, file: Any = None, line: Any = None) -> None:
+    """With ``--debug``: every warning in Python's own format, on stderr."""
+    sys.stderr.write(warnings.formatwarning(message, category, filename, lineno, line))
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of the ``planmpc`` command; returns the exit status."""
     parser = build_parser()
@@ -140,6 +145,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         with warnings.catch_warnings():
             if args.debug:
                 warnings.simplefilter("default")
+                warnings.showwarning = _showwarning_full
             else:
                 warnings.showwarning = _showwarning_one_line
             return func(args)

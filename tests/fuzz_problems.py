@@ -332,8 +332,12 @@ def judge(command: str, file: Path, code: int | str, stderr: str) -> list[str]:
         broken.append(f"exit {code}")
     if code in (2, 3) and len(lines) != 1:
         broken.append(f"{len(lines)} stderr lines")
-    if code == 2 and lines and file.name not in lines[0]:
+    if code == 2 and lines and file.name not in lines[-1]:
         broken.append("message does not name the file")
+    if code == 2 and lines and not lines[-1].startswith("planmpc: error: "):
+        broken.append("not a 'planmpc: error:' line")
+    if code == 3 and lines and not lines[-1].startswith("planmpc: infeasible: "):
+        broken.append("not a 'planmpc: infeasible:' line")
     if code == 0 and any(not ln.startswith("planmpc: warning:") for ln in lines):
         broken.append("stderr on success")
     return broken

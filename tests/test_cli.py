@@ -101,3 +101,94 @@ def test_simulate_text_and_fixed_controller(capsys):
     assert main(["simulate", "paper-fig4", "--controller", "fixed"]) == 0
     text = capsys.readouterr().out
     assert "controller fixed" in text and "real time" in text
+
+
+def test_version_is_the_installed_package_version(capsys):
+    from importlib.metadata import version
+
+    assert main(["--version"]) == 0
+    assert capsys.readouterr().out.strip() == f"planmpc {version('planmpc')}"
+
+
+def test_debug_and_quiet_are_accepted_after_the_command_too(tmp_path, capsys):
+    for argv in (["--debug", "check", "paper-fig4"], ["check", "paper-fig4", "--debug"], ["check", "paper-fig4", "-q"]):
+        assert main(argv) == 0, argv
+    capsys.readouterr()
+    assert main(["experiment", "paper-fig4", "--out", str(tmp_path / "a")]) == 0
+    assert "[experiment]" in capsys.readouterr().err
+    assert main(["experiment", "paper-fig4", "--out", str(tmp_path / "b"), "-q"]) == 0
+    assert capsys.readouterr().err == ""
+    assert main(["-q", "experiment", "paper-fig4", "--out", str(tmp_path / "c")]) == 0
+    assert capsys.readouterr().err == ""
+
+
+def test_an_internal_failure_is_one_line_and_debug_shows_the_traceback(capsys, monkeypatch):
+    import planmpc.loader as loader
+
+    monkeypatch.setattr(loader, "load_problem", lambda *a: 1 / 0)
+    assert main(["check", "paper-fig4"]) == 1
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "internal error: ZeroDivisionError" in err and "--debug" in err
+    assert main(["check", "paper-fig4", "--debug"]) == 1
+    assert "Traceback" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize(
+    "argv, hint",
+    [
+        (["simulate", "paper-fig4", "--controler", "low"], "did you mean --controller?"),
+        (["plan", "paper-fig4", "--proflie", "ruckig"], "did you mean --profile?"),
+        (["plan", "paper-fig4", "--profile", "optimla"], "did you mean 'optimal'?"),
+        (["simulat", "paper-fig4"], "did you mean 'simulate'?"),
+        (["simulate", "paper-fig4", "--controller", "combind"], "did you mean 'combined'?"),
+    ],
+)
+def test_misspelt_options_get_a_did_you_mean(argv, hint, capsys):
+    assert main(argv) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and hint in err, err
+
+
+def test_help_lists_every_choice(capsys):
+    from planmpc.benchmarks import SUITE_NAMES
+    from planmpc.control.registry import CONTROLLER_NAMES
+
+    assert main(["simulate", "--help"]) == 0
+    text = capsys.readouterr().out
+    assert "{" + ",".join(CONTROLLER_NAMES) + "}" in text
+    assert main(["bench", "--help"]) == 0
+    assert "{" + ",".join(SUITE_NAMES) + "}" in capsys.readouterr().out
+
+
+def test_a_misspelt_key_is_reported_before_a_missing_one(tmp_path, capsys):
+    f = tmp_path / "p.toml"
+    # "radious" misspelt and "turn_deg" missing: the unknown key comes first, with its suggestion
+    f.write_text('[path]\n[[path.sections]]\ntype = "arc"\nradious = 1.0\n')
+    assert main(["check", str(f)]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "path.sections[0].radious: unknown key (did you mean 'radius'?)" in err
+    f.write_text('[limts]\nv_max = 3.0\n[pth]\n')  # both tables misspelt, path missing
+    assert main(["check", str(f)]) == 2
+    err = capsys.readouterr().err
+    assert "limts: unknown key (did you mean 'limits'?)" in err
+
+
+def test_first_compile_is_announced_once(tmp_path, capsys, monkeypatch):
+    import casadi as ca
+
+    from planmpc.dynamics import compile_notice
+
+    monkeypatch.setenv("PLANMPC_CACHE_DIR", str(tmp_path))
+    monkeypatch.delenv("PLANMPC_NO_COMPILE", raising=False)
+    monkeypatch.setattr(compile_notice, "_ANNOUNCED", set())
+    x = ca.SX.sym("x")
+    fun = ca.Function("notice_test_fn", [x], [2 * x])
+    if not compile_notice.will_compile(fun):
+        pytest.skip("no C compiler on this machine")
+    compile_notice.announce_compile(fun, "the test function", 3)
+    compile_notice.announce_compile(fun, "the test function", 3)
+    assert capsys.readouterr().err == "[compile] compiling the test function once, about 3 s (cached for later runs)\n"
+    (tmp_path / "notice_test_fn-0123.so").write_bytes(b"")
+    monkeypatch.setattr(compile_notice, "_ANNOUNCED", set())
+    compile_notice.announce_compile(fun, "the test function", 3)
+    assert capsys.readouterr().err == ""
