@@ -112,20 +112,69 @@ def test_profile_properties(problem: Problem):
     np.testing.assert_allclose(durations, plan.sections.durations, rtol=1e-6)
 
 
-@given(problems(max_sections=3, feasible_ends=False))
-@settings(max_examples=200)
-def test_infeasibility_is_real(problem: Problem):
-    """When the planner says infeasible, no profile within the bounds keeps v_start and v_end."""
-    plan = plan_heuristic(problem)
-    if plan.ok:
-        return
-    bounds = problem_bounds(problem)
-    L, c, a = problem.path.section_lengths, bounds.v_cap, bounds.a_limit
-    if problem.v_start > c[0] + 1e-12 or problem.v_end > c[-1] + 1e-12:
-        return
-    # the fastest-braking / fastest-accelerating envelopes from each end must cross
-    b_fwd = problem.v_start**2 + 2 * np.concatenate([[0], np.cumsum(a * L)])
-    b_bwd = problem.v_end**2 + 2 * np.concatenate([np.cumsum((a * L)[::-1])[::-1], [0]])
-    assert np.any(b_bwd < problem.v_start**2 - 1e-9) or np.any(b_fwd < problem.v_end**2 - 1e-9) or (
-        problem.v_start**2 > b_bwd[0] - 1e-9 or problem.v_end**2 > b_fwd[-1] - 1e-9
-    )
+def reachable_interval(lengths, caps, accel, v_start, v_end, steps: int = 64):
+    """Brute-force oracle: march the set of reachable speeds forward along s, step by step.
+
+    Independent of the planner's two passes: no backward pass, no cumulative
+    minima. The set of squared speeds reachable at s (from v_start, |a| <= a_i,
+    v <= the caps) is an interval [lo, hi]: accelerating at the bound raises hi,
+    braking at the bound lowers lo, the caps clip hi; a lo above a cap means the
+    robot cannot slow down in time. Junctions are capped by both neighbours, as
+    in the paper. Returns (lo, hi) at the end in m/s, or None when no speed
+    survives on the way.
+    """
+    lo = hi = v_start * v_start
+    n = len(lengths)
+    for i in range(n):
+        cap_in = caps[i] if i == 0 else min(caps[i - 1], caps[i])
+        if lo > cap_in**2 * (1 + 1e-12):
+            return None
+        hi = min(hi, cap_in**2)
+        ds = lengths[i] / steps
+        for _ in range(steps):
+            hi = min(hi + 2 * accel[i] * ds, caps[i] ** 2)
+            lo = max(lo - 2 * accel[i] * ds, 0.0)
+            if lo > caps[i] ** 2 * (1 + 1e-12):
+                return None
+    cap_end = caps[-1] ** 2
+    if lo > cap_end * (1 + 1e-12):
+        return None
+    return math.sqrt(lo), math.sqrt(min(hi, cap_end))
+
+
+def test_feasibility_verdict_matches_brute_force_reachability():
+    """The planner is feasible exactly when the brute-force oracle reaches v_end from v_start (both ways)."""
+    rng = np.random.default_rng(11)
+    compared = {True: 0, False: 0}
+    for _ in range(800):
+        n = int(rng.integers(1, 6))
+        L, c, a = rng.uniform(0.1, 4.0, n), rng.uniform(0.3, 2.5, n), rng.uniform(0.2, 2.5, n)
+        v_start, v_end = (float(x) * float(rng.integers(0, 2)) for x in rng.uniform(0.0, 3.0, 2))
+        oracle = reachable_interval(L, c, a, v_start, v_end)
+        res = two_pass(L, c, a, v_start, v_end)
+        if oracle is not None:
+            lo, hi = oracle
+            # skip the boundary cases that the tolerances of either side may decide differently
+            tol = 1e-6 * max(1.0, v_end)
+            if abs(v_end - hi) < tol or (lo > 0 and abs(v_end - lo) < tol):
+                continue
+            feasible = lo <= v_end <= hi
+        else:
+            feasible = False
+        if res.status is PlanStatus.OK:
+            assert feasible, (L, c, a, v_start, v_end, oracle)
+        else:
+            assert not feasible, (L, c, a, v_start, v_end, oracle, res.message)
+        compared[feasible] += 1
+    assert compared[True] >= 250 and compared[False] >= 250 and sum(compared.values()) >= 780, compared
+
+
+def test_infeasible_end_speed_just_out_of_reach_and_just_within():
+    """v_end within 0.1 % of the fastest reachable end speed is feasible; 0.1 % above it is not."""
+    L, c, a = np.array([2.0, 1.0]), np.array([3.0, 3.0]), np.array([1.0, 1.0])
+    reach = math.sqrt(2 * 1.0 * 3.0)  # accelerating at 1 m/s^2 over 3 m from rest
+    assert two_pass(L, c, a, 0.0, 0.999 * reach).status is PlanStatus.OK
+    assert two_pass(L, c, a, 0.0, 1.001 * reach).status is PlanStatus.INFEASIBLE
+    brake = math.sqrt(2 * 1.0 * 3.0)  # braking from v_start to rest over 3 m
+    assert two_pass(L, c, a, 0.999 * brake, 0.0).status is PlanStatus.OK
+    assert two_pass(L, c, a, 1.001 * brake, 0.0).status is PlanStatus.INFEASIBLE
