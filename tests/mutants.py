@@ -109,7 +109,7 @@ def run_mutant(m: Mutant) -> tuple[Mutant, list[str], str]:
             [sys.executable, "-m", "pytest", "-q", "-p", "no:cacheprovider", "-rf", "--tb=no"],
             cwd=tmp, capture_output=True, text=True,
         )
-        failed = sorted(set(re.findall(r"^FAILED (\S+)", proc.stdout, flags=re.M)))
+        failed = sorted(set(re.findall(r"^FAILED (.+?)(?: - .*)?$", proc.stdout, flags=re.M)))
         summary = proc.stdout.strip().splitlines()[-1] if proc.stdout.strip() else proc.stderr[-300:]
         shutil.rmtree(Path(tmp, ".pytest_cache"), ignore_errors=True)
         return m, failed, summary

@@ -31,7 +31,9 @@ def test_compare_json_has_the_spec_keys(capsys):
         assert METHOD_KEYS <= m.keys()
         assert all(math.isfinite(x) for x in (m["total_time"], m["solve_ms"], m["friction_use_max"]))
         assert all(math.isfinite(x) and x >= 0 for x in m["violations"].values())
-    assert data["methods"]["optimal"]["friction_use_max"] <= 1.0 + 1e-3 < data["methods"]["heuristic"]["friction_use_max"]
+    # the wet and oily patches bind the optimum at exactly the friction limit; the heuristic overshoots it (README: 1.60)
+    assert data["methods"]["optimal"]["friction_use_max"] == pytest.approx(1.0, abs=1e-6)
+    assert data["methods"]["heuristic"]["friction_use_max"] == pytest.approx(1.596, abs=0.005)
 
 
 def test_compare_json_with_an_infinite_jerk_is_valid_json(capsys):

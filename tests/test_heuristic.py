@@ -146,11 +146,17 @@ def test_feasibility_verdict_matches_brute_force_reachability():
     """The planner is feasible exactly when the brute-force oracle reaches v_end from v_start (both ways)."""
     rng = np.random.default_rng(11)
     compared = {True: 0, False: 0}
-    for _ in range(800):
+    near = 0
+    for k in range(800):
         n = int(rng.integers(1, 6))
         L, c, a = rng.uniform(0.1, 4.0, n), rng.uniform(0.3, 2.5, n), rng.uniform(0.2, 2.5, n)
+        if k % 2:
+            c[-1] = 5.0  # the end speed limited by the acceleration, not by the last cap
         v_start, v_end = (float(x) * float(rng.integers(0, 2)) for x in rng.uniform(0.0, 3.0, 2))
         oracle = reachable_interval(L, c, a, v_start, v_end)
+        if oracle is not None and k % 4 == 1:  # an end speed within 8 % of the fastest reachable one, either side
+            v_end = oracle[1] * float(rng.uniform(0.92, 1.08))
+            near += 1
         res = two_pass(L, c, a, v_start, v_end)
         if oracle is not None:
             lo, hi = oracle
@@ -167,6 +173,7 @@ def test_feasibility_verdict_matches_brute_force_reachability():
             assert not feasible, (L, c, a, v_start, v_end, oracle, res.message)
         compared[feasible] += 1
     assert compared[True] >= 250 and compared[False] >= 250 and sum(compared.values()) >= 780, compared
+    assert near >= 150
 
 
 def test_infeasible_end_speed_just_out_of_reach_and_just_within():

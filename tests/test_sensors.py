@@ -43,9 +43,9 @@ def test_pose_rate_and_seeded_noise():
     poses = [r.pose for r in a]
     assert sum(p is not None for p in poses) == 20  # every 5th period at 20 Hz and 100 Hz
     err = np.array([p[0] - 0.1 * k for k, p in enumerate(poses) if p is not None])
-    assert 0.003 < err.std() < 0.03
+    assert err.std() == pytest.approx(0.01, rel=0.4)  # 20 samples: a loose window; the 6000-sample test is tight
     gyro = np.array([r.gyro for r in a])
-    assert gyro.mean() == pytest.approx(0.5, abs=0.05) and 0.05 < gyro.std() < 0.2
+    assert gyro.mean() == pytest.approx(0.5, abs=0.05) and gyro.std() == pytest.approx(0.1, rel=0.25)
 
 
 def test_every_noise_has_its_standard_deviation_and_no_bias():

@@ -42,7 +42,7 @@ def plot_comparison(cmp: Comparison, file: str | FilePath) -> FilePath:
     ax_v.set_ylabel("speed v (m/s)")
     ax_v.set_ylim(0.0, 1.15 * v_top)
     ax_v.set_title(f"{problem.name}: heuristic vs ruckig vs optimal ({problem.path.length:.2f} m; dotted: section boundaries)")
-    ax_v.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0))
+    style.legend_outside(ax_v)
 
     top = 1.2
     for name, r in cmp.methods.items():
@@ -57,7 +57,5 @@ def plot_comparison(cmp: Comparison, file: str | FilePath) -> FilePath:
     ax_f.set_xlabel("arc length s (m)")
     ax_f.set_ylabel("friction use (-)")
     ax_f.set_title("traction demand / available (quasi-static model, worse wheel with the best lateral split)")
-    handles, labels = ax_f.get_legend_handles_labels()
-    unique = dict(zip(labels, handles))
-    ax_f.legend(unique.values(), unique.keys(), loc="upper left", bbox_to_anchor=(1.01, 1.0))
+    style.legend_outside(ax_f)
     return style.save(fig, file)

@@ -12,6 +12,7 @@ from ..sim.result import SimResult
 from ..problem import Problem
 from . import style
 from .path_figure import draw_path
+from .plan_figure import draw_patches_s
 
 COLORS = style.CONTROLLER_COLORS
 LABELS = {
@@ -161,8 +162,7 @@ def plot_mu_estimate(result: ExperimentResult, file: FilePath) -> FilePath:
 def plot_speeds(result: ExperimentResult, file: FilePath) -> FilePath:
     """Forward speed against arc length for every controller, over the patches."""
     fig, ax = style.figure(figsize=(10.0, 4.2))
-    for i, p in enumerate(result.problem.surface.patches):
-        ax.axvspan(p.s_start, p.s_end, color="tab:cyan", alpha=0.15, lw=0, label="low-mu patch" if i == 0 else None)
+    draw_patches_s(ax, result.problem, alpha=0.25)
     for name, run in result.runs.items():
         ax.plot(run.log["s"], run.log["u"], color=COLORS.get(name, "k"), lw=1.4, label=_label(name))
     ax.set_xlabel("arc length s (m)")

@@ -27,17 +27,16 @@ def draw_caps(ax: Any, problem: Problem) -> None:
         ax.axvline(s, color="0.6", lw=0.6, ls=":")
 
 
-def draw_patches_s(ax: Any, problem: Problem) -> None:
-    """Shade the friction patches over s."""
-    for i, p in enumerate(problem.surface.patches):
-        ax.axvspan(p.s_start, p.s_end, color="tab:cyan", alpha=0.15, lw=0, label="friction patch" if i == 0 else None)
+def draw_patches_s(ax: Any, problem: Problem, alpha: float = 0.3) -> None:
+    """Shade the friction patches over s, one shade per distinct mu (labelled with it)."""
+    shades = style.patch_colors([q.mu for q in problem.surface.patches], problem.surface.mu)
+    for q in problem.surface.patches:
+        ax.axvspan(q.s_start, q.s_end, color=shades[q.mu], alpha=alpha, lw=0, label=f"patch mu = {q.mu:g}")
 
 
 def draw_friction_use(ax: Any, problem: Problem, check: "ProfileCheck", color: str, label: str) -> None:
     """Friction use along s with the slip line at 1 and each patch shaded and labelled with its mu."""
-    shades = style.patch_colors([q.mu for q in problem.surface.patches], problem.surface.mu)
-    for q in problem.surface.patches:
-        ax.axvspan(q.s_start, q.s_end, color=shades[q.mu], alpha=0.35, lw=0, label=f"patch mu = {q.mu:g}")
+    draw_patches_s(ax, problem, alpha=0.35)
     use = np.minimum(check.friction_use, 10.0)
     ax.plot(check.s, use, color=color, lw=1.4, label=f"{label}: max {check.friction_use_max:.2f}")
     ax.axhline(1.0, color="crimson", lw=1.2, ls="--", label="slip begins (friction use 1)")
@@ -84,7 +83,7 @@ def plot_plan(
     ax_s.set_ylabel("speed v (m/s)")
     ax_s.set_title(f"{problem.name}: {plan.profile} profile, {problem.path.length:.2f} m in {traj.duration:.2f} s")
     ax_s.set_ylim(0, max(problem.limits.v_max, float(sample.v.max())) * 1.12)
-    ax_s.legend(loc="upper center", bbox_to_anchor=(0.5, -0.16), ncol=5)
+    style.legend_outside(ax_s, where="below", ncol=5, below=-0.16)
 
     draw_friction_use(ax_f, problem, check, color, f"{plan.profile} profile")
     style.legend_outside(ax_f, where="below", ncol=4, below=-0.28)

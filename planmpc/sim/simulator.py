@@ -89,7 +89,7 @@ class NoPlan(RuntimeError):
 
 def simulate(
     problem: Problem,
-    controller: str = "low",
+    controller: str = "combined",
     seed: int = 0,
     plan: VelocityPlan | None = None,
     *,
@@ -105,7 +105,9 @@ def simulate(
     problem
         Robot, path, surface, loads, simulation and sensor settings.
     controller
-        A name of :data:`planmpc.control.registry.CONTROLLER_NAMES`.
+        A name of :data:`planmpc.control.registry.CONTROLLER_NAMES`; default
+        ``"combined"``, as ``planmpc simulate`` (the documented entry point is
+        :func:`planmpc.simulate`).
     seed
         Seed of the sensor noise.
     plan
