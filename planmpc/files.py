@@ -104,6 +104,9 @@ def check_output_dir(directory: str | Path, own_files: Iterable[str] = ()) -> Pa
     directory = Path(directory)
     if directory.exists() and not directory.is_dir():
         raise InputError("cannot write: not a directory", file=directory)
+    resolved = directory.resolve()
+    if resolved == Path.cwd().resolve() or resolved in Path.cwd().resolve().parents:
+        raise InputError("expected an output directory other than the current one or one above it (it is replaced whole)", file=directory)
     parent = directory.absolute().parent
     try:
         parent.mkdir(parents=True, exist_ok=True)

@@ -101,3 +101,10 @@ def test_output_checks(tmp_path):
     with pytest.raises(InputError, match=r"\.png"):
         check_figure_file(tmp_path / "fig.bmp")
     assert check_figure_file(tmp_path / "fig.SVG").name == "fig.SVG"
+
+
+def test_the_current_directory_is_never_replaced(tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    for target in (".", str(tmp_path), str(tmp_path.parent)):
+        with pytest.raises(InputError, match="other than the current one"):
+            check_output_dir(target)
