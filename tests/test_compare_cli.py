@@ -31,7 +31,9 @@ def test_compare_json_has_the_spec_keys(capsys):
         assert METHOD_KEYS <= m.keys()
         assert all(math.isfinite(x) for x in (m["total_time"], m["solve_ms"], m["friction_use_max"]))
         assert all(math.isfinite(x) and x >= 0 for x in m["violations"].values())
-    assert data["methods"]["optimal"]["friction_use_max"] <= 1.0 + 1e-3 < data["methods"]["heuristic"]["friction_use_max"]
+    # the wet and oily patches bind the optimum at exactly the friction limit; the heuristic overshoots it (README: 1.60)
+    assert data["methods"]["optimal"]["friction_use_max"] == pytest.approx(1.0, abs=1e-6)
+    assert data["methods"]["heuristic"]["friction_use_max"] == pytest.approx(1.596, abs=0.005)
 
 
 def test_compare_json_with_an_infinite_jerk_is_valid_json(capsys):
@@ -95,9 +97,9 @@ def test_option_misuse_is_bad_input(argv, capsys):
 
 @pytest.mark.parametrize("argv", [["--grid", "0"], ["--grid", "x"], ["--solver", "slow"]])
 def test_bad_option_values_exit_2(argv, capsys):
-    with pytest.raises(SystemExit) as info:
-        main(["compare", "paper-fig4", *argv])
-    assert info.value.code == 2
+    assert main(["compare", "paper-fig4", *argv]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and err.startswith("planmpc: error: planmpc compare: argument --")
 
 
 def test_optimal_plan_and_compare_import_neither_casadi_nor_matplotlib():

@@ -219,7 +219,7 @@ length = 3.0
     assert log["u"][0] == pytest.approx(1.0) and log["omega_r"][0] == pytest.approx(1.0 / problem.robot.wheel_radius)
     assert np.all(log["u"][:20] > 0.9), "it starts rolling, not from rest"
     assert result.completed, result.message
-    assert "passed the goal" in result.message
+    assert "at the end of the path" in result.message
     assert log["u"][-1] == pytest.approx(0.8, abs=0.1)
     assert log["s"][-1] >= problem.path.length - 2e-3
     assert result.error_final < 0.1

@@ -1,4 +1,4 @@
-"""Slip detection (delay, false alarms on noisy data) and the friction map."""
+"""Slip detection: delay, false alarms on noisy data, hysteresis, lateral slides."""
 
 from __future__ import annotations
 
@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from planmpc.control.estimator import BodyEstimate, BodyEstimator
-from planmpc.control.slip import FrictionEstimator, SlipDetector, SlipSettings
+from planmpc.control.slip import SlipDetector, SlipSettings
 from planmpc.quasistatic import GRAVITY
 from planmpc.robot import paper_robot
 
@@ -80,33 +80,3 @@ def test_lateral_slide_detected():
     wr, wl = (1.5 + HALF) / R, (1.5 - HALF) / R
     states = [det.update(wr, wl, est) for _ in range(5)]
     assert not states[1].slipping and states[-1].slipping
-
-
-def test_friction_map_learns_a_patch_and_forgets_it_ahead():
-    props = ROBOT.mass_properties
-    fe = FrictionEstimator(ROBOT, mu_nominal=0.8)
-    mu_true = 0.2
-    n_axle = props.mass * GRAVITY * ROBOT.lf / ROBOT.wheelbase
-    a = mu_true * n_axle / props.mass  # the traction a saturated axle delivers, braking
-    for k in range(30):
-        s = 5.0 + 0.02 * k
-        est = BodyEstimate(s, 0, 0, 1.0, 0.0, 0.0, -a, 0.0, 0.02, 0.02)
-        fe.update(s, True, est, props, 0.01)
-    # braking moves load to the castor, so the axle carries less than static: mu_obs > a m / n_axle_static
-    assert fe.mu_at(5.3) == pytest.approx(mu_true, rel=0.2)
-    assert fe.mu_at(5.0) < 0.3 and fe.mu_at(4.5) == 0.8
-    assert fe.mu_at(5.58 + fe.settings.ahead - 0.01) < 0.3
-    assert fe.mu_at(5.58 + fe.settings.ahead + 0.01) == 0.8
-    surf = fe.surface()
-    assert len(surf.patches) == 1 and surf.patches[0].mu == pytest.approx(fe.mu_at(5.3))
-    assert fe.version >= 1
-
-
-def test_slip_at_nominal_grip_teaches_nothing():
-    props = ROBOT.mass_properties
-    fe = FrictionEstimator(ROBOT, mu_nominal=0.4)
-    est = BodyEstimate(0, 0, 0, 1.0, 0.0, 0.0, 4.0, 0.0, 0.02, 0.02)  # lots of traction: no low-mu floor
-    for _ in range(10):
-        fe.update(1.0, True, est, props, 0.01)
-    assert fe.surface().patches == () and fe.mu_at(1.0) == 0.4
-    assert fe.last_obs == pytest.approx(0.43, abs=0.01)  # 160 N over 374 N on the axle

@@ -14,9 +14,10 @@ accelerometer moved to the CoG, :func:`traction_use`):
   floor changed). The belief there is that value, with an uncertainty from
   the readings' spread and the model (castor rolling resistance neglected;
   when only one wheel saturates this underestimates mu, the safe side);
-- **grip** (no slip while the tyres deliver clearly more than the patch seen
-  before could give): the floor there has at least that friction, so the
-  patch has ended; the belief from there on is the prior again, at once.
+- **grip** (the tyres deliver clearly more than the patch seen before could
+  give, whatever the detector still says): the floor there has at least that
+  friction, so the patch has ended; the belief from there on is the prior
+  again, at once.
 
 Where there is no evidence, the belief ahead of the last slip relaxes to the
 prior with distance: ``mu(s) = mu_0 - (mu_0 - mu_e) exp(-(s - s_e) / l)``,
@@ -59,9 +60,16 @@ class FrictionBeliefLike(Protocol):
     """What the high level asks of a friction belief."""
 
     version: int  # grows whenever the belief changes enough to replan
+    estimates: bool  # False for a belief that only repeats the prior (it estimates nothing)
 
-    def update(self, s: float, wheel_s: tuple[float, float], slipping: bool, est: BodyEstimate, props: MassProperties) -> None:
-        """One control period: the robot's progress (m), its wheels' (m), the detector's verdict, the estimate."""
+    def update(
+        self, s: float, wheel_s: tuple[float, float], slipping: bool, est: BodyEstimate, props: MassProperties, saturated: bool | None = None
+    ) -> None:
+        """One control period: the robot's progress (m), its wheels' (m), the detector's verdict, the estimate.
+
+        ``slipping`` is the detector's verdict (with its hysteresis); ``saturated`` whether a slip cue is
+        above its threshold at this very sample (default: ``slipping``).
+        """
         ...
 
     def mu_at(self, s: float) -> float:
@@ -111,8 +119,9 @@ class BeliefSettings:
     smoothing : exponential smoothing factor of the traction readings (0..1, per sample)
     mu_floor : lowest mu the belief holds (-)
     change_fraction : relative change of an event's mu that counts as new evidence (replanning)
-    grip_factor : traction above this multiple of the last patch's mu, without slip, is evidence of grip ...
+    grip_factor : traction above this multiple of the last patch's mu is evidence of grip ...
     grip_samples : ... when it lasts this many consecutive samples
+    mature_samples : readings of a slip event before its mu is judged against later traction
     model_error : relative error of a slip reading from the model (castor, load transfer, one wheel saturated)
     caution : the belief the controller plans with is the mean minus this many standard deviations (never
         below the patch's own mu): 0 plans with the mean
@@ -125,8 +134,9 @@ class BeliefSettings:
     smoothing: float = 0.15
     mu_floor: float = 0.05
     change_fraction: float = 0.1
-    grip_factor: float = 1.2
+    grip_factor: float = 1.3
     grip_samples: int = 5
+    mature_samples: int = 10
     model_error: float = 0.05
     caution: float = 0.0
 
@@ -186,42 +196,63 @@ class FrictionBelief:
     period: float
     settings: BeliefSettings = field(default_factory=BeliefSettings)
     version: int = 0
+    estimates: bool = True
     evidence: list[SlipEvidence] = field(default_factory=list)
     last_use: float = 0.0
     _r_dot: _YawRateDerivative | None = None
     _smooth: float | None = None
     _event_samples: int = 0
+    _event_start: float = 0.0
     _event_peak: float | None = None
     _event_readings: list[float] = field(default_factory=list)
     _event_evidence: SlipEvidence | None = None
+    _event_closed: bool = False
+    _event_mature: float | None = None
     _grip_count: int = 0
 
     def __post_init__(self) -> None:
         self._r_dot = _YawRateDerivative(self.period)
 
     # -- evidence ------------------------------------------------------------
-    def update(self, s: float, wheel_s: tuple[float, float], slipping: bool, est: BodyEstimate, props: MassProperties) -> None:
-        """One control period at progress ``s`` (m) with the detector's verdict."""
+    def update(
+        self, s: float, wheel_s: tuple[float, float], slipping: bool, est: BodyEstimate, props: MassProperties, saturated: bool | None = None
+    ) -> None:
+        """One control period at progress ``s`` (m) with the detector's verdict.
+
+        A slip event lasts as long as the detector says (its hysteresis); its readings and the extent of
+        its evidence count only the samples where a cue is above its threshold (``saturated``): once the
+        tyres grip again, the detector's verdict lingers, and the traction it then shows is the grip's,
+        not the patch's.
+        """
         assert self._r_dot is not None
+        saturated = slipping if saturated is None else saturated
         use = traction_use(self.robot, est, props, self._r_dot.update(est.r))
         cfg = self.settings
         if math.isfinite(use):
             self._smooth = use if self._smooth is None else self._smooth + cfg.smoothing * (use - self._smooth)
         self.last_use = self._smooth or 0.0
-        if slipping:
-            self._grip_count = 0
+        gripping = self._grip(s)
+        if slipping and saturated and not gripping and not self._event_closed:
             self._slip(s, use)
-        else:
+        if not slipping:
             self._end_event()
-            self._grip(s)
 
     def _slip(self, s: float, use: float) -> None:
+        """A saturated sample of a slip event: its traction is the floor's mu."""
         cfg = self.settings
         self._event_samples += 1
+        if self._event_samples == 1:
+            self._event_start = s
         if self._event_samples <= cfg.settle_samples or self._smooth is None or not math.isfinite(use):
             return
         self._event_readings.append(use)
         peak = max(self._smooth, cfg.mu_floor) if self._event_peak is None else max(self._event_peak, self._smooth)
+        if self._event_mature is not None:
+            # Once the event has measured the patch, later readings refine it a little, never ratchet it up:
+            # a steady climb is the tyres gripping again (off the patch), which the grip test judges.
+            peak = min(peak, (1.0 + cfg.change_fraction) * self._event_mature)
+        elif len(self._event_readings) >= cfg.mature_samples:
+            self._event_mature = peak
         self._event_peak = peak
         if peak >= cfg.learn_below * self.mu_prior:
             return
@@ -234,7 +265,7 @@ class FrictionBelief:
             if last is not None and last.s_grip is None and s <= last.s_last + cfg.relaxation_length:
                 ev = last  # the same patch, seen again: it extends
             else:
-                ev = SlipEvidence(max(0.0, s - cfg.behind), s, peak, std)
+                ev = SlipEvidence(max(0.0, self._event_start - cfg.behind), s, peak, std)
                 self.evidence.append(ev)
                 self.version += 1
             self._event_evidence = ev
@@ -248,23 +279,35 @@ class FrictionBelief:
         self._event_peak = None
         self._event_readings = []
         self._event_evidence = None
+        self._event_closed = False
+        self._event_mature = None
 
-    def _grip(self, s: float) -> None:
-        """Traction well above the belief without slip: the patch behind has ended."""
+    def _grip(self, s: float) -> bool:
+        """Traction well above what the last patch could give: the patch has ended (True once seen).
+
+        Checked at every sample, also while the detector's verdict still lingers after a slip (its
+        windows remember the slip for a while): relative to the patch's mu, not to the relaxed belief,
+        since the controller never asks for more than the belief allows, but as the belief relaxes it
+        asks for more than the patch could give. While the event that measures the patch is still young
+        (fewer than ``mature_samples`` readings) its mu is still rising to the peak and is not judged.
+        """
         if not self.evidence:
-            return
+            return False
         ev = self.evidence[-1]
-        if ev.s_grip is not None or s <= ev.s_last:
-            return
-        # Relative to the patch's mu, not to the relaxed belief: the controller never asks for more than the
-        # belief allows, but as the belief relaxes it asks for more than the patch could give.
-        if self._smooth is not None and self._smooth > max(self.settings.grip_factor * ev.mu, ev.mu + 3.0 * ev.std):
+        if ev.s_grip is not None:
+            return False
+        young = self._event_evidence is ev and self._event_mature is None
+        if not young and self._smooth is not None and self._smooth > max(self.settings.grip_factor * ev.mu, ev.mu + 3.0 * ev.std):
             self._grip_count += 1
             if self._grip_count >= self.settings.grip_samples:
-                ev.s_grip = s
+                ev.s_grip = max(s, ev.s_start)
+                ev.s_last = min(ev.s_last, ev.s_grip)
+                self._event_closed = True  # the rest of this event is grip, not the patch
                 self.version += 1
+                return True
         else:
             self._grip_count = 0
+        return False
 
     # -- belief --------------------------------------------------------------
     def _governing(self, s: float) -> SlipEvidence | None:
@@ -315,7 +358,8 @@ class FrictionBelief:
         """The belief as patches for the planner: each evidence, then its relaxation in steps of l / 4.
 
         Each step holds the relaxation's value at its start (the lower end: a plan
-        on this floor never asks for more than the belief).
+        on this floor never asks for more than the belief); the steps stop where the
+        belief is within 1 % of the prior.
         """
         patches: list[Patch] = []
         step = 0.25 * self.settings.relaxation_length
@@ -341,8 +385,11 @@ class NominalBelief:
 
     mu_prior: float
     version: int = 0
+    estimates: bool = False
 
-    def update(self, s: float, wheel_s: tuple[float, float], slipping: bool, est: BodyEstimate, props: MassProperties) -> None:
+    def update(
+        self, s: float, wheel_s: tuple[float, float], slipping: bool, est: BodyEstimate, props: MassProperties, saturated: bool | None = None
+    ) -> None:
         """Learns nothing."""
 
     def mu_at(self, s: float) -> float:
@@ -370,6 +417,7 @@ class TouchOracleBelief:
 
     truth: Surface
     version: int = 0
+    estimates: bool = True
     known: list[Patch] = field(default_factory=list)
     _surface: Surface | None = None
 
@@ -378,7 +426,9 @@ class TouchOracleBelief:
         """The nominal mu."""
         return self.truth.mu
 
-    def update(self, s: float, wheel_s: tuple[float, float], slipping: bool, est: BodyEstimate, props: MassProperties) -> None:
+    def update(
+        self, s: float, wheel_s: tuple[float, float], slipping: bool, est: BodyEstimate, props: MassProperties, saturated: bool | None = None
+    ) -> None:
         """Learn every patch under a wheel now."""
         for patch in self.truth.patches:
             if patch not in self.known and any(patch.s_start <= w < patch.s_end for w in wheel_s):
@@ -407,13 +457,16 @@ class ClairvoyantBelief:
 
     truth: Surface
     version: int = 0
+    estimates: bool = True
 
     @property
     def mu_prior(self) -> float:
         """The nominal mu."""
         return self.truth.mu
 
-    def update(self, s: float, wheel_s: tuple[float, float], slipping: bool, est: BodyEstimate, props: MassProperties) -> None:
+    def update(
+        self, s: float, wheel_s: tuple[float, float], slipping: bool, est: BodyEstimate, props: MassProperties, saturated: bool | None = None
+    ) -> None:
         """Nothing to learn."""
 
     def surface(self) -> Surface:

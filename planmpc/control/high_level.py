@@ -155,8 +155,8 @@ class HighLevelController:
 
     @property
     def mu_estimate(self) -> float | None:
-        """The belief at the robot's position."""
-        return self.belief.mu_at(self.tracker.s)
+        """The belief at the robot's position (None for the friction-blind ablation, which estimates nothing)."""
+        return self.belief.mu_at(self.tracker.s) if self.belief.estimates else None
 
     def mpc_stats(self) -> MpcStats:
         """The NMPC's solve statistics for the simulation result."""
@@ -185,14 +185,14 @@ class HighLevelController:
         props = self.problem.mass_properties_at(self._s_reached)
         tel = self.telemetry
         belief = self.belief
-        slipping = False
+        slipping = saturated = False
         if self.detector is not None:
             state = self.detector.update(reading.omega_r, reading.omega_l, est, props, belief.mu_at(s))
-            slipping = state.slipping
+            slipping, saturated = state.slipping, state.excess > 1.0
             tel[Telemetry.KAPPA_R], tel[Telemetry.KAPPA_L] = state.kappa_r, state.kappa_l
         else:
             tel[Telemetry.KAPPA_R] = tel[Telemetry.KAPPA_L] = math.nan
-        belief.update(s, self._wheel_progress(est.x, est.y, est.heading), slipping, est, props)
+        belief.update(s, self._wheel_progress(est.x, est.y, est.heading), slipping, est, props, saturated)
         if belief.version != self._version and self.planner is not None:
             self._version = belief.version
             new = self._retime(s, max(est.u, 0.0))
@@ -208,7 +208,7 @@ class HighLevelController:
         v_l = sanitize_voltage(left.step(r_now[1], r_next[1], reading.omega_l), -vmax, vmax)
         s = self.tracker.s
         tel[Telemetry.REF_R], tel[Telemetry.REF_L] = r_now
-        tel[Telemetry.MU_EST] = belief.mu_at(s)
+        tel[Telemetry.MU_EST] = belief.mu_at(s) if belief.estimates else math.nan
         tel[Telemetry.MU_STD] = getattr(belief, "std_at", lambda _: 0.0)(s)
         tel[Telemetry.SLIPPING] = float(slipping)
         tel[Telemetry.S_EST], tel[Telemetry.U_EST], tel[Telemetry.V_EST] = s, est.u, est.v

@@ -26,7 +26,6 @@ import hashlib
 import os
 import shutil
 import subprocess
-import sys
 import tempfile
 import warnings
 from pathlib import Path
@@ -42,12 +41,15 @@ CHECKSUM_SUFFIX = ".sha256"
 _LOADED: dict[str, Any] = {}
 
 
-def _notify_stderr(message: str) -> None:
-    print(f"planmpc: {message}", file=sys.stderr, flush=True)
+def _notify(message: str) -> None:
+    from ..progress import note
+
+    note("compile", message)
 
 
-#: Called with a one-line message before a function is compiled (None: silent).
-on_compile: Callable[[str], None] | None = _notify_stderr
+#: Called with a one-line message just before a function is compiled (None: silent; ``planmpc -q``
+#: silences :func:`planmpc.progress.note`, which prints it by default).
+on_compile: Callable[[str], None] | None = _notify
 
 
 def cache_dir() -> Path:
@@ -109,10 +111,12 @@ def _build(compiler: str, source: Path, target: Path) -> None:
     os.replace(partial, target)
 
 
-def compiled(fun: Any) -> Any:
+def compiled(fun: Any, what: str | None = None, seconds: float | None = None) -> Any:
     """``fun`` compiled to a shared library and loaded, or ``fun`` itself when compiling is not possible.
 
     Loaded libraries are kept per process by function name (names must identify the function).
+    ``what`` and ``seconds`` word the notice given just before a compilation
+    ("compiling the NMPC once, about 10 s (cached for later runs)").
     """
     if os.environ.get("PLANMPC_NO_COMPILE"):
         return fun
@@ -135,7 +139,8 @@ def compiled(fun: Any) -> Any:
             target = directory / f"{name}-{digest}.so"
             if not is_valid_library(target):
                 if on_compile is not None:
-                    on_compile(f"compiling {name} once (cached in {directory}) ...")
+                    about = f", about {seconds:.0f} s" if seconds else ""
+                    on_compile(f"compiling {what or name} once{about} (cached for later runs in {directory})")
                 _build(compiler, source_file, target)
         loaded = ca.external(name, str(target))
         _LOADED[name] = loaded

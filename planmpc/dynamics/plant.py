@@ -97,7 +97,7 @@ class Plant:
         self.substeps = substeps_for(params, period, max_step)
         self.step = self.period / self.substeps
         fun = period_function(self.substeps)
-        self.function = compiled(fun) if compile else fun
+        self.function = compiled(fun, "the plant", 1) if compile else fun
         self.state = np.array(state, dtype=float).reshape(NX)
         self.params = params.vector()
         self.outputs = np.zeros(NY)

@@ -9,10 +9,12 @@ import numpy as np
 
 from ..experiment import CONTROLLERS, MU_TOLERANCE, ExperimentResult, experiment_metrics, metrics_table, patch_table
 from ..sim.result import SimResult
+from ..problem import Problem
 from . import style
 from .path_figure import draw_path
+from .plan_figure import draw_patches_s
 
-COLORS = {"low": "tab:red", "fixed": "tab:brown", "nmpc": "tab:orange", "combined": "tab:green"}
+COLORS = style.CONTROLLER_COLORS
 LABELS = {
     "low": "low level only (paper Fig. 9)",
     "fixed": "fixed-gain PID",
@@ -38,9 +40,7 @@ def plot_tracks(result: ExperimentResult, file: FilePath) -> FilePath:
             ax.plot(np.where(slip, log["x"], np.nan), np.where(slip, log["y"], np.nan), color="magenta", lw=3.0, alpha=0.6, label="a wheel slips")
         verdict = "reached the goal" if run.completed else f"did not finish ({run.status.value})"
         ax.set_title(f"{_label(name)}\nmax error {run.error_max:.2f} m, {verdict}")
-        handles, labels = ax.get_legend_handles_labels()
-        unique = dict(zip(labels, handles))
-        ax.legend(unique.values(), unique.keys(), loc="best", fontsize=7)
+        style.legend_outside(ax, where="below", ncol=2, below=-0.12, fontsize=7)
     fig.suptitle(f"{result.problem.name}: path tracking over a floor that changes friction (seed {result.seed})")
     fig.tight_layout()
     return style.save(fig, file)
@@ -82,24 +82,36 @@ def plot_wheel_speeds(result: ExperimentResult, file: FilePath, section: int | N
     i = chosen_section(result) if section is None else section
     s0, s1 = float(path.boundaries[i]), float(path.boundaries[i + 1])
     runs = result.runs
-    fig, axes = style.figure(len(runs), 1, figsize=(10.0, 3.2 * len(runs)), squeeze=False)
+    fig, axes = style.figure(len(runs), 1, figsize=(10.0, 3.0 * len(runs) + 0.6), squeeze=False, sharex=True, sharey=True)
+    right, left = style.WHEEL_COLORS["right"], style.WHEEL_COLORS["left"]
+    slips = []
     for ax, (name, run) in zip(axes[:, 0], runs.items()):
         log = run.log
         on = _window(run, s0, s1)
         t = log["t"][on]
-        ax.plot(t, log["ctrl_ref_r"][on], color="tab:blue", ls="--", lw=1.0, label="right, reference")
-        ax.plot(t, log["omega_r"][on], color="tab:blue", lw=1.5, label="right, actual")
-        ax.plot(t, log["ctrl_ref_l"][on], color="tab:purple", ls="--", lw=1.0, label="left, reference")
-        ax.plot(t, log["omega_l"][on], color="tab:purple", lw=1.5, label="left, actual")
-        slip = (log["slipping"] > 0)[on]
+        t = t - t[0] if len(t) else t  # time since the robot entered the window: the panels share one axis
+        ax.plot(t, log["ctrl_ref_r"][on], color=right, ls="--", lw=1.0, label="right, reference")
+        ax.plot(t, log["omega_r"][on], color=right, lw=1.5, label="right, actual")
+        ax.plot(t, log["ctrl_ref_l"][on], color=left, ls="--", lw=1.0, label="left, reference")
+        ax.plot(t, log["omega_l"][on], color=left, lw=1.5, label="left, actual")
+        slips.append((ax, t, (log["slipping"] > 0)[on]))
+        ax.set_ylabel("wheel speed (rad/s)")
+        ax.set_title(f"{_label(name)}", fontsize=9)
+    for ax, t, slip in slips:  # shaded over the shared y range, once every panel has drawn
         if slip.any():
             lo, hi = ax.get_ylim()
             ax.fill_between(t, lo, hi, where=slip, color="magenta", alpha=0.12, lw=0, label="a wheel slips")
             ax.set_ylim(lo, hi)
-        ax.set_ylabel("wheel speed (rad/s)")
-        ax.set_title(f"{_label(name)}: section {i} ({path.sections[i].kind}, s {s0:.1f}-{s1:.1f} m, 0.5 m either side)")
-        ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.18), ncol=5, fontsize=7)
-    axes[-1, 0].set_xlabel("time t (s)")
+    handles, labels = {}, {}
+    for ax, _, _ in slips:
+        for h, lab in zip(*ax.get_legend_handles_labels()):
+            handles.setdefault(lab, h)
+    axes[0, 0].legend(handles.values(), handles.keys(), loc="lower center", bbox_to_anchor=(0.5, 1.18), ncol=5, fontsize=7)
+    axes[-1, 0].set_xlabel("time since entering the window (s)")
+    fig.suptitle(
+        f"{result.problem.name}: wheel speeds over section {i} ({path.sections[i].kind}, s {s0:.1f}-{s1:.1f} m, "
+        "0.5 m either side)"
+    )
     fig.tight_layout()
     return style.save(fig, file)
 
@@ -121,7 +133,7 @@ def plot_errors(result: ExperimentResult, file: FilePath) -> FilePath:
     ax.set_xlabel("time t (s)")
     ax.set_ylabel("distance to the path (m)")
     ax.set_title(f"{result.problem.name}: displacement error")
-    ax.legend(loc="upper left", fontsize=8)
+    style.legend_outside(ax, where="below", ncol=2, fontsize=8)
     return style.save(fig, file)
 
 
@@ -143,21 +155,20 @@ def plot_mu_estimate(result: ExperimentResult, file: FilePath) -> FilePath:
     ax.set_ylabel("friction coefficient mu (-)")
     ax.set_ylim(0, 1.1 * result.problem.surface.mu)
     ax.set_title(f"{result.problem.name}: friction estimate of the combined controller")
-    ax.legend(loc="lower right", fontsize=8)
+    style.legend_outside(ax, where="below", ncol=4, fontsize=8)
     return style.save(fig, file)
 
 
 def plot_speeds(result: ExperimentResult, file: FilePath) -> FilePath:
     """Forward speed against arc length for every controller, over the patches."""
     fig, ax = style.figure(figsize=(10.0, 4.2))
-    for i, p in enumerate(result.problem.surface.patches):
-        ax.axvspan(p.s_start, p.s_end, color="tab:cyan", alpha=0.15, lw=0, label="low-mu patch" if i == 0 else None)
+    draw_patches_s(ax, result.problem, alpha=0.25)
     for name, run in result.runs.items():
         ax.plot(run.log["s"], run.log["u"], color=COLORS.get(name, "k"), lw=1.4, label=_label(name))
     ax.set_xlabel("arc length s (m)")
     ax.set_ylabel("forward speed u (m/s)")
     ax.set_title(f"{result.problem.name}: speed along the path (the combined controller slows down where it learned low mu)")
-    ax.legend(loc="lower center", fontsize=8, ncol=2)
+    style.legend_outside(ax, where="below", ncol=4, fontsize=8)
     return style.save(fig, file)
 
 
@@ -192,31 +203,72 @@ def report_markdown(result: ExperimentResult, figures: dict[str, str]) -> str:
     for title, name in figures.items():
         lines += [f"### {title}", "", f"![{title}]({name})", ""]
     lines += [
-        "Reproduce: `planmpc experiment " + (p.source or p.name) + f" --seed {result.seed}`.",
+        "Reproduce: `planmpc experiment " + _problem_argument(p) + f" --seed {result.seed}`.",
         "",
     ]
     return "\n".join(lines)
 
 
-def write_experiment(result: ExperimentResult, out: FilePath) -> list[FilePath]:
-    """Write the figures, ``metrics.md``, ``metrics.json`` and ``report.md`` into ``out``."""
+#: The files :func:`write_experiment` writes (``mu_estimate.png`` only with the combined controller).
+EXPERIMENT_FILES = (
+    "tracks.png", "wheel_speeds.png", "displacement_error.png", "speed.png", "mu_estimate.png",
+    "metrics.md", "metrics.json", "report.md",
+)
+
+
+def _problem_argument(problem: Problem) -> str:
+    """How to name the problem on a command line: a bundled problem by its name, a file by its path as given."""
+    from ..loader import bundled_problems
+
+    source = problem.source
+    bundled = bundled_problems()
+    if source is None or (problem.name in bundled and FilePath(source) == bundled[problem.name]):
+        return problem.name
+    stem = FilePath(source).stem
+    if stem in bundled and FilePath(source).resolve() == bundled[stem].resolve():
+        return stem
+    return source
+
+
+def write_experiment(result: ExperimentResult, out: str | FilePath) -> list[FilePath]:
+    """Write the figures, ``metrics.md``, ``metrics.json`` and ``report.md`` into the directory ``out``.
+
+    ``out`` is created if needed (with its parents). Everything is written
+    into a temporary sibling directory that replaces ``out`` only once
+    complete (:func:`planmpc.files.staged_directory`), so an interrupted
+    run leaves the previous run's files untouched. An existing ``out`` may
+    hold only files of :data:`EXPERIMENT_FILES` (it is replaced whole).
+
+    Returns
+    -------
+    list of Path
+        The files written, under ``out``.
+
+    Raises
+    ------
+    InputError
+        When ``out`` cannot be written or holds other files.
+    """
+    from ..files import staged_directory
+
     out = FilePath(out)
-    figures = {"Tracks over the path (Figs. 9a, 10a)": "tracks.png"}
-    written = [plot_tracks(result, out / "tracks.png")]
-    written.append(plot_wheel_speeds(result, out / "wheel_speeds.png"))
-    figures["Wheel speeds over a chosen section (Figs. 9b, 10b)"] = "wheel_speeds.png"
-    written.append(plot_errors(result, out / "displacement_error.png"))
-    figures["Displacement error (Figs. 9c, 10c)"] = "displacement_error.png"
-    written.append(plot_speeds(result, out / "speed.png"))
-    figures["Speed along the path"] = "speed.png"
-    if "combined" in result.runs:
-        written.append(plot_mu_estimate(result, out / "mu_estimate.png"))
-        figures["Friction estimate against the true mu"] = "mu_estimate.png"
-    (out / "metrics.md").write_text(metrics_table(result) + ("\n\n" + patch_table(result) if result.patches else "") + "\n")
-    (out / "metrics.json").write_text(json.dumps(experiment_metrics(result), indent=2, allow_nan=False) + "\n")
-    (out / "report.md").write_text(report_markdown(result, figures))
-    written += [out / "metrics.md", out / "metrics.json", out / "report.md"]
-    return written
+    with staged_directory(out, EXPERIMENT_FILES) as stage:
+        figures = {"Tracks over the path (Figs. 9a, 10a)": "tracks.png"}
+        names = [plot_tracks(result, stage / "tracks.png").name]
+        names.append(plot_wheel_speeds(result, stage / "wheel_speeds.png").name)
+        figures["Wheel speeds over a chosen section (Figs. 9b, 10b)"] = "wheel_speeds.png"
+        names.append(plot_errors(result, stage / "displacement_error.png").name)
+        figures["Displacement error (Figs. 9c, 10c)"] = "displacement_error.png"
+        names.append(plot_speeds(result, stage / "speed.png").name)
+        figures["Speed along the path"] = "speed.png"
+        if "combined" in result.runs:
+            names.append(plot_mu_estimate(result, stage / "mu_estimate.png").name)
+            figures["Friction estimate against the true mu"] = "mu_estimate.png"
+        (stage / "metrics.md").write_text(metrics_table(result) + ("\n\n" + patch_table(result) if result.patches else "") + "\n")
+        (stage / "metrics.json").write_text(json.dumps(experiment_metrics(result), indent=2, allow_nan=False) + "\n")
+        (stage / "report.md").write_text(report_markdown(result, figures))
+        names += ["metrics.md", "metrics.json", "report.md"]
+    return [out / name for name in names]
 
 
-__all__ = ["CONTROLLERS", "write_experiment"]
+__all__ = ["CONTROLLERS", "EXPERIMENT_FILES", "write_experiment"]

@@ -94,7 +94,7 @@ class NoPlan(RuntimeError):
 
 def simulate(
     problem: Problem,
-    controller: str = "low",
+    controller: str = "combined",
     seed: int = 0,
     plan: VelocityPlan | None = None,
     *,
@@ -110,7 +110,9 @@ def simulate(
     problem
         Robot, path, surface, loads, simulation and sensor settings.
     controller
-        A name of :data:`planmpc.control.registry.CONTROLLER_NAMES`.
+        A name of :data:`planmpc.control.registry.CONTROLLER_NAMES`; default
+        ``"combined"``, as ``planmpc simulate`` (the documented entry point is
+        :func:`planmpc.simulate`).
     seed
         Seed of the sensor noise.
     plan
@@ -271,8 +273,8 @@ def simulate(
     goal = path.end
     final = math.hypot(state[State.X] - goal.x, state[State.Y] - goal.y)
     if status is SimStatus.STOPPED_SHORT and final <= cfg.goal_tolerance:
-        how = f"passed the goal at {u:.2f} m/s" if end_at_speed else "at rest"
-        status, message = SimStatus.COMPLETED, f"{how} {final:.3f} m from it at t = {n * period - period:.2f} s"
+        how = f"at the end of the path at {u:.2f} m/s" if end_at_speed else "at rest"
+        status, message = SimStatus.COMPLETED, f"{how} {final:.3f} m from the goal at t = {n * period - period:.2f} s"
     elif status is SimStatus.STOPPED_SHORT:
         message = f"{message}, {final:.3f} m from the goal (tolerance {cfg.goal_tolerance:g} m)"
     log_extra = np.array(extra_rows, dtype=float).reshape(n, len(EXTRA_COLUMNS))

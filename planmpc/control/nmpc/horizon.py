@@ -77,6 +77,7 @@ class SpeedPreference:
     v, omega : speed (m/s) and yaw rate (rad/s) at t + k dt, shape (N + 1,)
     a, alpha : acceleration (m/s^2) and yaw acceleration (rad/s^2) at t + k dt, shape (N,)
     s : the plan's arc lengths at those times (m), shape (N + 1,)
+    ended : whether the plan has ended by those times, shape (N + 1,)
     """
 
     t: float
@@ -85,10 +86,12 @@ class SpeedPreference:
     a: FloatArray
     alpha: FloatArray
     s: FloatArray
+    ended: NDArray[np.bool_]
 
 
 def speed_preference(plan: Trajectory, s: float, horizon: int, dt: float) -> SpeedPreference:
     """The plan's speeds over the horizon for a robot at progress ``s`` (m)."""
     t = float(plan.time_at_s(s))
-    smp = plan.at_time(t + dt * np.arange(horizon + 1))
-    return SpeedPreference(t, smp.v, smp.omega, smp.a[:-1], smp.alpha[:-1], smp.s)
+    times = t + dt * np.arange(horizon + 1)
+    smp = plan.at_time(times)
+    return SpeedPreference(t, smp.v, smp.omega, smp.a[:-1], smp.alpha[:-1], smp.s, times >= plan.duration)

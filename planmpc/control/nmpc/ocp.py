@@ -108,8 +108,10 @@ def parameter_layout(horizon: int) -> Layout:
     ``junction_s``, ``junction_dkappa`` (JUNCTIONS each): the curvature jumps
     ahead (m, 1/m); ``v_pref``, ``omega_pref``, ``s_pref`` (N + 1) and
     ``a_pref``, ``alpha_pref`` (N): the preference (the plan at the times it
-    would be at); ``s_end`` (1): where the robot must stop (the path's end, or
-    far beyond it when the path ends at speed).
+    would be at); ``lag_weight`` (N + 1): the weight of each stage's progress
+    against ``s_pref`` (weak while the plan goes on, strong once it has ended at
+    the goal); ``s_end`` (1): where the robot must stop (the path's end, or far
+    beyond it when the path ends at speed).
     """
     n = horizon
     return Layout((
@@ -121,6 +123,7 @@ def parameter_layout(horizon: int) -> Layout:
         ("v_pref", n + 1),
         ("omega_pref", n + 1),
         ("s_pref", n + 1),
+        ("lag_weight", n + 1),
         ("a_pref", n),
         ("alpha_pref", n),
         ("s_end", 1),
@@ -232,7 +235,7 @@ class Ocp:
                     np.sqrt(w * s.q_chi) * chi_at(x),
                     np.sqrt(w * s.q_v) * (x[3] - P["v_pref"][k]),
                     np.sqrt(w * s.q_omega) * (x[4] - P["omega_pref"][k]),
-                    np.sqrt(w * s.q_lag) * (x[0] - P["s_pref"][k]),
+                    np.sqrt(w) * P["lag_weight"][k] * (x[0] - P["s_pref"][k]),
                     np.sqrt(w * s.q_end) * END_WIDTH * _softplus((x[0] - P["s_end"][0]) / END_WIDTH),
                 ]
             if k == N:

@@ -77,7 +77,7 @@ class _Linearisation:
         # library (cached on disk, see planmpc.dynamics.compile) is found again, and never confused.
         key = hashlib.sha1(repr((type(ocp).__name__, upper, ocp.robot, ocp.limits, ocp.settings)).encode()).hexdigest()[:12]
         fn = ca.Function(f"nmpc_rti_{key}", [z, p], [ca.vertcat(*jac.nonzeros()), ocp.g, ca.vertcat(*hess.nonzeros()), grad])
-        self.fn = compiled(fn) if compile else fn
+        self.fn = compiled(fn, "the NMPC's linearisation", 10) if compile else fn
         self._buf, self._trigger = self.fn.buffer()
         self.z = np.zeros(ocp.nz)
         self.p = np.zeros(ocp.np)
@@ -150,18 +150,36 @@ class RtiSolver:
             if self._z is None:
                 raise ValueError("the first RTI solve needs a guess")
             guess = ocp.shifted(self._z)
-        guess = guess.copy()
-        guess[ocp.ix[0]] = x0
-        self._lin(guess, p)
+        z = guess.copy()
+        z[ocp.ix[0]] = x0
         lbz, ubz = ocp.bounds(x0)
-        step, iterations, message, ok = self._backend.solve(guess, lbz, ubz, shift)
+        settings = ocp.settings
+        iterations, message, ok = 0, "", False
+        # One iteration normally; more (up to rti_max_iterations) only while the solution's nonlinear
+        # constraints are still far from what the linearisation promised, e.g. right after the friction
+        # belief dropped and the previous solution is far from feasible.
+        for k in range(max(1, settings.rti_max_iterations)):
+            self._lin(z, p)
+            if k > 0 and self._violation() <= settings.rti_violation:
+                break
+            step, its, message, ok = self._backend.solve(z, lbz, ubz, shift and k == 0)
+            iterations += its
+            if not ok or not np.all(np.isfinite(step)):
+                ok = False
+                break
+            z = z + step
         solve_ms = 1e3 * (time.perf_counter() - t0)
-        if not ok or not np.all(np.isfinite(step)):
+        if not ok:
             return OcpSolution(SolveStatus.FAILED, None, None, None, solve_ms, iterations, message)
-        z = guess + step
         self._z = z
         x, u, s = ocp.unpack(z)
         return OcpSolution(SolveStatus.OK, x, u, s, solve_ms, iterations, message)
+
+    def _violation(self) -> float:
+        """The largest violation of the nonlinear constraints at the last linearisation point."""
+        g = self._lin.g
+        ocp = self.ocp
+        return float(max(np.max(g - ocp.ubg), np.max(ocp.lbg - g), 0.0))
 
 
 class _OsqpBackend:

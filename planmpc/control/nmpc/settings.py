@@ -30,6 +30,8 @@ class NmpcSettings:
     q_omega : weight of the yaw rate's deviation from the plan's (a weak preference)
     q_lag : weight of the progress's lag behind the plan's progress (a weak preference: it gives
         the progress direction curvature, so the QP is well conditioned, without chasing a clock)
+    q_goal : weight of the progress against the goal on the stages after the plan has ended at rest there
+        (so that the robot settles at the goal rather than trading progress for lateral error)
     q_end : weight of progress past the stopping point (the path's end when it ends at rest)
     r_a, r_alpha : weights of the inputs' deviation from the plan's accelerations
     r_da, r_dalpha : input-rate weights (smoothness between stages)
@@ -39,6 +41,11 @@ class NmpcSettings:
     mu_margin : the friction circle uses mu_margin * mu (a safety factor on the belief)
     v_min : lowest speed the NMPC may plan (m/s; slightly negative lets it settle at the goal)
     sideslip : predict the tyres' sideslip near the friction limit (see :func:`.ocp.sideslip_velocity`)
+    rti_max_iterations : Gauss-Newton iterations per RTI step at most: more than one only while the new
+        solution violates the nonlinear constraints by more than rti_violation (e.g. just after the
+        friction belief dropped)
+    rti_violation : violation (constraint units: m for the dynamics, friction use squared for the
+        friction rows) below which one iteration is enough
     qp_solver : the QP solver of the real-time iteration (:class:`.rti.QpSolver`: hpipm, osqp, daqp, ...)
     qp_max_iter : iteration cap of the interior-point QP solvers (HPIPM, proxqp)
     osqp_max_iter : OSQP iteration cap of one RTI solve (a fixed cap keeps runs deterministic)
@@ -55,6 +62,7 @@ class NmpcSettings:
     q_v: float = 4.0
     q_omega: float = 0.2
     q_lag: float = 1.0
+    q_goal: float = 200.0
     q_end: float = 2000.0
     r_a: float = 0.4
     r_alpha: float = 0.1
@@ -67,6 +75,8 @@ class NmpcSettings:
     mu_margin: float = 0.85
     v_min: float = -0.1
     sideslip: bool = True
+    rti_max_iterations: int = 3
+    rti_violation: float = 0.05
     qp_solver: str = "hpipm"
     qp_max_iter: int = 50
     osqp_max_iter: int = 1000

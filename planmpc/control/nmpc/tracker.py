@@ -53,8 +53,11 @@ FloatArray = NDArray[np.float64]
 RESYNC_SPEED, RESYNC_YAW_RATE = 0.5, 0.7
 #: Projection window behind / ahead of the last progress (m).
 WINDOW_BEHIND, WINDOW_AHEAD = 0.5, 2.0
-#: The robot counts as at the goal this close (m) to the path's end.
-GOAL_SLACK = 0.02
+#: The robot counts as at the goal within this fraction of the problem's goal tolerance of the path's end.
+GOAL_FRACTION = 0.8
+#: Below this speed (m/s), within this fraction of the goal tolerance of the goal, with the plan ended,
+#: the robot holds still.
+HOLD_SPEED, HOLD_FRACTION = 0.05, 0.5
 #: Progress (m) past the path's end at which the NMPC's overrun penalty starts to rise.
 END_OVERRUN = 0.05
 
@@ -251,7 +254,14 @@ class NmpcTracker:
             if resync or abs(v0 - est.u) > RESYNC_SPEED or abs(w0 - est.r) > RESYNC_YAW_RATE:
                 v0, w0 = est.u, est.r
                 self.stats.resyncs += 1
-        h_path = float(path.at(s).heading)
+        near = math.hypot(est.x - self._end.x, est.y - self._end.y) <= HOLD_FRACTION * self.problem.sim.goal_tolerance
+        settled = abs(est.u) < HOLD_SPEED and near
+        if settled and self.problem.v_end <= 0 and self.plan_time_left <= 0.0:
+            # The plan has ended and the robot is at the goal, nearly at rest: hold still (turning on the
+            # spot to fix the heading would only keep it from coming to rest).
+            self._stop(t, est)
+            return
+        h_path = float(path.at(min(s, path.length)).heading)
         heading = est.heading + 2.0 * math.pi * round((h_path - est.heading) / (2.0 * math.pi))
         x0 = np.array([s, lateral, heading, v0, w0, *self._u_prev])
         pref = speed_preference(self.plan_trajectory, s, cfg.horizon, cfg.dt)
@@ -270,6 +280,7 @@ class NmpcTracker:
                 "v_pref": np.maximum(pref.v, 0.0),
                 "omega_pref": pref.omega,
                 "s_pref": pref.s,
+                "lag_weight": np.sqrt(np.where(pref.ended & (self._s_end <= path.length + 1.0), cfg.q_goal, cfg.q_lag)),
                 "a_pref": pref.a,
                 "alpha_pref": pref.alpha,
                 "s_end": self._s_end,
@@ -343,6 +354,7 @@ class NmpcTracker:
         self.plan = WheelPlan.from_trajectory(t, self.settings.dt, new, 0.0, self.settings.horizon)
 
     def _stop(self, t: float, est: BodyEstimate) -> None:
+        """Brake to rest at the limits from the estimated motion."""
         self.stats.stops += 1
         lim = self.problem.limits
         self.plan = WheelPlan.stop(t, est.u, est.r, lim.a_max, lim.alpha_max, self.settings.dt, self.settings.horizon)
@@ -363,5 +375,5 @@ class NmpcTracker:
 
     @property
     def at_goal(self) -> bool:
-        """The progress has reached the end of the path."""
-        return self.s >= self.problem.path.length - GOAL_SLACK
+        """The progress has reached the end of the path (within most of the goal tolerance)."""
+        return self.s >= self.problem.path.length - GOAL_FRACTION * self.problem.sim.goal_tolerance
