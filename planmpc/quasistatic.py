@@ -13,6 +13,15 @@ Model and assumptions
   L_R). Body-frame CoG acceleration (rigid-body kinematics, the axle point
   accelerating at (a, v r)):
   ``a_gx = a - r' y_g - r^2 x_g`` and ``a_gy = v r + r' x_g - r^2 y_g``.
+- :func:`body_contact_forces` also takes a *sliding* axle: body-frame velocity
+  (u, w) of the axle point with w = dw/dt = 0 the case above. Its
+  acceleration is then (du/dt - w r, dw/dt + u r), so
+  ``a_gx = du/dt - w r - r' y_g - r^2 x_g`` and
+  ``a_gy = dw/dt + u r + r' x_g - r^2 y_g``, and the castor's contact moves
+  at (u, w + r wheelbase). Every contact law below is unchanged: a rigid body
+  whose tyres may slide still has these loads and, for these accelerations,
+  these longitudinal forces and this total lateral force (the clairvoyant
+  bound, :mod:`planmpc.clairvoyant`, uses it).
 - Three contacts on a flat floor: right wheel (0, -T/2), left wheel
   (0, +T/2), castor (wheelbase, 0). Normal loads follow from the vertical force
   balance and the roll and pitch moments of weight and d'Alembert force at the
@@ -83,6 +92,9 @@ def body_contact_forces(
     r_dot: Any,
     sqrt: Callable[[Any], Any] = np.sqrt,
     maximum: Callable[[Any, Any], Any] = np.maximum,
+    *,
+    w: Any = 0.0,
+    w_dot: Any = 0.0,
 ) -> WheelForces:
     """Contact forces for body motion (v, r, a, r_dot), numpy or CasADi alike.
 
@@ -91,19 +103,26 @@ def body_contact_forces(
     path curvature; ``mass``, ``cog`` and ``yaw_inertia`` may be symbolic (the
     NMPC passes them as parameters). ``sqrt`` and ``maximum`` are the array
     library's (``casadi.sqrt`` and ``casadi.fmax`` for symbols).
+
+    ``v`` and ``a`` are the axle point's body-frame forward velocity u (m/s)
+    and its time derivative du/dt (m/s^2); ``w`` (m/s) and ``w_dot`` (m/s^2)
+    its lateral velocity (+ left) and dw/dt, zero for the no-slip axle (the
+    default, which gives the same numbers bit for bit). The wheel speeds are
+    the rolling speeds without longitudinal slip, (u +- r T/2) / R_t.
     """
     xg, yg, h = cog
     half = 0.5 * robot.track
     wb = robot.wheelbase
-    agx = a - r_dot * yg - r * r * xg
-    agy = v * r + r_dot * xg - r * r * yg
+    # w = w_dot = 0 adds exact zeros, so the no-slip case is unchanged to the last bit.
+    agx = a - w * r - r_dot * yg - r * r * xg
+    agy = v * r + w_dot + r_dot * xg - r * r * yg
     n_c = mass * (GRAVITY * xg - agx * h) / wb
     n_axle = mass * GRAVITY - n_c
     n_diff = 2.0 * mass * (GRAVITY * yg - agy * h) / robot.track  # n_l - n_r
     n_r = 0.5 * (n_axle - n_diff)
     n_l = 0.5 * (n_axle + n_diff)
-    # Castor rolling resistance, opposite to the castor contact's velocity (v, r wb).
-    cvx, cvy = v, r * wb
+    # Castor rolling resistance, opposite to the castor contact's velocity (v, w + r wb).
+    cvx, cvy = v, r * wb + w
     speed = sqrt(cvx * cvx + cvy * cvy + _CASTOR_SPEED_EPS**2)
     fc = robot.castor_rolling_resistance * maximum(n_c, 0.0)
     fcx, fcy = -fc * cvx / speed, -fc * cvy / speed
