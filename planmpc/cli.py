@@ -28,6 +28,7 @@ COMMAND_MODULES = (
     "plan",
     "compare",
     "simulate",
+    "bound",
     "experiment",
     "bench",
 )

@@ -88,3 +88,139 @@ def test_friction_use_vectorised_and_lifted_wheel():
     assert np.all(np.diff(lam) > 0)  # faster through the same arc needs more grip
     tip = wheel_forces(ROBOT, PROPS, 3.0, 0.0, 3.0)  # 27 m/s^2 lateral: the inner wheel lifts
     assert np.isinf(friction_use(tip, 0.8))
+
+
+# -- the sliding axle (w, dw/dt), used by the clairvoyant bound --------------------------------------
+
+
+def _original_law(robot, mass, cog, izz, v, r, a, r_dot):
+    """body_contact_forces as it was before the sliding terms (the no-slip law), written out again."""
+    xg, yg, h = cog
+    half, wb = 0.5 * robot.track, robot.wheelbase
+    agx = a - r_dot * yg - r * r * xg
+    agy = v * r + r_dot * xg - r * r * yg
+    n_c = mass * (GRAVITY * xg - agx * h) / wb
+    n_axle = mass * GRAVITY - n_c
+    n_diff = 2.0 * mass * (GRAVITY * yg - agy * h) / robot.track
+    speed = np.sqrt(v * v + (r * wb) ** 2 + 1e-3**2)
+    fc = robot.castor_rolling_resistance * np.maximum(n_c, 0.0)
+    fcx, fcy = -fc * v / speed, -fc * r * wb / speed
+    fy = mass * agy - fcy
+    total_x = mass * agx - fcx
+    moment = izz * r_dot + xg * fy - (wb - xg) * fcy - yg * fcx
+    fx_r = (moment + (half - yg) * total_x) / robot.track
+    return fx_r, total_x - fx_r, fy, 0.5 * (n_axle - n_diff), 0.5 * (n_axle + n_diff), n_c
+
+
+def _inputs(seed):
+    rng = np.random.default_rng(seed)
+    v, r, a, rd = rng.uniform(0.0, 2.0, 50), rng.uniform(-2, 2, 50), rng.uniform(-1.5, 1.5, 50), rng.uniform(-3, 3, 50)
+    return v, r, a, rd
+
+
+@pytest.mark.parametrize("castor", [0.0, 0.03])
+def test_no_sideslip_is_the_no_slip_law_bit_for_bit(castor):
+    import dataclasses
+
+    from planmpc.quasistatic import body_contact_forces
+
+    robot = dataclasses.replace(ROBOT, castor_rolling_resistance=castor)
+    props = loaded_mass_properties(PROPS, [Load(12.0, (0.2, -0.1, 0.4))], 0.0)
+    v, r, a, rd = _inputs(1)
+    args = (robot, props.mass, props.cog, props.yaw_inertia, v, r, a, rd)
+    plain = body_contact_forces(*args)
+    zero = body_contact_forces(*args, w=0.0, w_dot=0.0)
+    for name, ref in zip(("fx_r", "fx_l", "fy", "n_r", "n_l", "n_c"), _original_law(*args)):
+        assert np.array_equal(getattr(plain, name), getattr(zero, name))
+        np.testing.assert_allclose(getattr(plain, name), ref, rtol=1e-12, atol=1e-9)
+
+
+def test_no_sideslip_casadi_graph_is_unchanged():
+    import casadi as ca
+
+    from planmpc.quasistatic import body_contact_forces
+
+    x = ca.SX.sym("x", 4)
+    p = ca.SX.sym("p", 5)
+    args = (ROBOT, p[0], (p[1], p[2], p[3]), p[4], x[0], x[1], x[2], x[3])
+    kw = {"sqrt": ca.sqrt, "maximum": ca.fmax}
+    plain = body_contact_forces(*args, **kw)
+    zero = body_contact_forces(*args, **kw, w=0.0, w_dot=0.0)
+    names = ("fx_r", "fx_l", "fy", "n_r", "n_l", "n_c", "omega_r", "omega_dot_r")
+    f_plain = ca.Function("plain", [x, p], [getattr(plain, n) for n in names])
+    f_zero = ca.Function("zero", [x, p], [getattr(zero, n) for n in names])
+    v, r, a, rd = _inputs(2)
+    for k in range(10):
+        xv = [v[k], r[k], a[k], rd[k]]
+        pv = [40.0, 0.1, 0.02, 0.25, 2.6]
+        got_plain = [float(o) for o in f_plain(xv, pv)]
+        got_zero = [float(o) for o in f_zero(xv, pv)]
+        assert got_plain == got_zero
+        num = body_contact_forces(ROBOT, 40.0, (0.1, 0.02, 0.25), 2.6, v[k], r[k], a[k], rd[k])
+        np.testing.assert_allclose(got_plain, [float(getattr(num, n)) for n in names], rtol=1e-12, atol=1e-9)
+
+
+def _world_motion(u, w, r, du, dw, dr, t):
+    """Pose at time t (may be negative) of a body with heading 0 and its axle at the origin at t = 0, moving with
+    constant body-frame accelerations: a fine midpoint integration, independent of the force law."""
+    n = 400
+    dt = t / n
+    x = y = psi = 0.0
+    for k in range(n):
+        tm = (k + 0.5) * dt
+        uu, ww = u + du * tm, w + dw * tm
+        psi_m = psi + 0.5 * dt * (r + dr * tm)
+        x += dt * (uu * np.cos(psi_m) - ww * np.sin(psi_m))
+        y += dt * (uu * np.sin(psi_m) + ww * np.cos(psi_m))
+        psi += dt * (r + dr * tm)
+    return x, y, psi
+
+
+def _body_point(motion, px, py, t):
+    x, y, psi = _world_motion(*motion, t)
+    return np.array([x + px * np.cos(psi) - py * np.sin(psi), y + px * np.sin(psi) + py * np.cos(psi)])
+
+
+@given(
+    u=st.floats(0.2, 2.0),
+    w=st.floats(-0.5, 0.5),
+    r=st.floats(-2.0, 2.0),
+    du=st.floats(-1.5, 1.5),
+    dw=st.floats(-2.0, 2.0),
+    dr=st.floats(-3.0, 3.0),
+    load_x=st.floats(-0.1, 0.3),
+    load_y=st.floats(-0.2, 0.2),
+)
+@settings(max_examples=40)
+def test_sliding_axle_newton_euler_by_finite_differences(u, w, r, du, dw, dr, load_x, load_y):
+    import dataclasses
+
+    from planmpc.quasistatic import body_contact_forces
+
+    robot = dataclasses.replace(ROBOT, castor_rolling_resistance=0.02)
+    props = loaded_mass_properties(PROPS, [Load(15.0, (load_x, load_y, 0.35))], 0.0)
+    m, (xg, yg, h), izz = props.mass, props.cog, props.yaw_inertia
+    f = body_contact_forces(robot, m, (xg, yg, h), izz, u, r, du, dr, w=w, w_dot=dw)
+
+    # The CoG's and the castor's world positions at -tau, 0, +tau (body frame = world frame at t = 0).
+    tau = 2e-3
+    motion = (u, w, r, du, dw, dr)
+    g = [_body_point(motion, xg, yg, t) for t in (-tau, 0.0, tau)]
+    acc = (g[2] - 2 * g[1] + g[0]) / tau**2
+    castor_v = (_body_point(motion, robot.wheelbase, 0.0, tau) - _body_point(motion, robot.wheelbase, 0.0, -tau)) / (2 * tau)
+    # The castor's rolling resistance, from its independently measured velocity.
+    fc = robot.castor_rolling_resistance * float(f.n_c)
+    fcx, fcy = -fc * castor_v / np.hypot(*castor_v)
+    total = np.array([float(f.fx_r + f.fx_l) + fcx, float(f.fy) + fcy])
+    np.testing.assert_allclose(total, m * acc, atol=1e-4 * m)
+    # Yaw moment of every contact force about the CoG: wheels at (0, -+T/2), castor at (wheelbase, 0).
+    half = robot.track / 2
+    moment = (
+        (half + yg) * float(f.fx_r) - (half - yg) * float(f.fx_l) - xg * float(f.fy)
+        + (robot.wheelbase - xg) * fcy + yg * fcx
+    )
+    assert moment == pytest.approx(izz * dr, abs=1e-4)  # the law smooths the castor speed by 1 mm/s
+    # Vertical force and pitch / roll moments with the measured CoG acceleration.
+    assert float(f.n_r + f.n_l + f.n_c) == pytest.approx(m * GRAVITY)
+    assert float(robot.wheelbase * f.n_c) == pytest.approx(m * (GRAVITY * xg - acc[0] * h), abs=1e-4 * m)
+    assert float(half * (f.n_l - f.n_r)) == pytest.approx(m * (GRAVITY * yg - acc[1] * h), abs=1e-4 * m)

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import time
 from typing import Callable
 
@@ -10,7 +11,7 @@ import numpy as np
 from ..planning.result import VelocityPlan
 from ..problem import Problem
 from .result import BoundResult, BoundStatus
-from .window import BoundOptions, Window, WindowError, build_window, patch_span
+from .window import BoundOptions, EntryState, Window, WindowError, build_window, patch_groups, patch_span
 
 #: The default settings.
 DEFAULT_OPTIONS = BoundOptions()
@@ -37,10 +38,10 @@ def _window(kind: str, problem: Problem, plan: VelocityPlan | None, options: Bou
     return win
 
 
-def _duration(ds: np.ndarray, s_dot: np.ndarray) -> float:
-    """Time (s) over the grid with the progress speed ds/dt at the nodes (trapezoid in 1 / s_dot)."""
+def _times(ds: np.ndarray, s_dot: np.ndarray) -> np.ndarray:
+    """Time (s) of the nodes with the progress speed ds/dt there (trapezoid in 1 / s_dot), shape (N + 1,)."""
     inv = 1.0 / np.maximum(s_dot, 1e-9)
-    return float(np.sum(0.5 * ds * (inv[:-1] + inv[1:])))
+    return np.concatenate([[0.0], np.cumsum(0.5 * ds * (inv[:-1] + inv[1:]))])
 
 
 def _finish(
@@ -65,11 +66,12 @@ def _finish(
     if not sol.success:
         return BoundResult(kind, BoundStatus.FAILED, message=f"ipopt: {sol.status}", **common)
     e = raw["X"][0]
+    t = _times(win.ds, s_dot)
     info = {
         "free_start": win.free_start,
         "patch_start": win.patch_start,
-        "duration": _duration(win.ds, s_dot),
-        "plan_duration": _duration(win.ds, win.plan_v),
+        "duration": float(t[-1]),
+        "plan_duration": float(_times(win.ds, win.plan_v)[-1]),
         "ipopt_status": sol.status,
         "total_ms": 1e3 * (time.perf_counter() - t0),
         **extra(),
@@ -82,13 +84,63 @@ def _finish(
         e=e.copy(),
         speed=speed.copy(),
         plan_speed=win.plan_v.copy(),
+        t=t,
         info=info,
         **common,
     )
 
 
+def _each_window(
+    problem: Problem,
+    plan: VelocityPlan | None,
+    options: BoundOptions,
+    one: Callable[..., BoundResult],
+    entry: EntryState | None,
+) -> BoundResult:
+    """``one`` on every group of patches alone (``options.windows == "each"``); the largest bound."""
+    from ..surface import Surface
+
+    groups = patch_groups(problem, options.after)
+    if len(groups) <= 1:
+        return one(problem, plan=plan, options=dataclasses.replace(options, windows="first"), entry=entry)
+    plan = plan if plan is not None else _nominal_plan(problem)
+    single = dataclasses.replace(options, windows="first")
+    results = [
+        one(
+            dataclasses.replace(problem, surface=Surface(problem.surface.mu, group)),
+            plan=plan,
+            options=single,
+            entry=entry if i == 0 else None,
+        )
+        for i, group in enumerate(groups)
+    ]
+    windows = [
+        {"s_start": r.s_start, "s_end": r.s_end, "status": r.status.value, "value": r.value, "message": r.message}
+        for r in results
+    ]
+    failed = [r for r in results if not r.solved]
+    if failed:
+        worst = failed[0]
+        message = "; ".join(f"window {r.s_start:.4g}-{r.s_end:.4g} m: {r.message}" for r in failed)
+    else:
+        worst = max(results, key=lambda r: r.value or 0.0)
+        message = ""
+    return dataclasses.replace(
+        worst,
+        message=message,
+        solve_ms=sum(r.solve_ms for r in results),
+        build_ms=sum(r.build_ms for r in results),
+        iterations=sum(r.iterations for r in results),
+        info={**worst.info, "windows": windows},
+    )
+
+
 def clairvoyant_bound(
-    problem: Problem, *, plan: VelocityPlan | None = None, options: BoundOptions = DEFAULT_OPTIONS
+    problem: Problem,
+    *,
+    plan: VelocityPlan | None = None,
+    options: BoundOptions = DEFAULT_OPTIONS,
+    entry: EntryState | None = None,
 ) -> BoundResult:
     """The least largest distance from the path any controller can keep if it learns the floor at the first patch.
 
@@ -102,6 +154,9 @@ def clairvoyant_bound(
         nominal floor, no patches).
     options
         Window, grid, model and solver settings.
+    entry
+        The robot's state at the first patch's start, if not the plan's (e.g. a run's, to bound
+        what that run could still have done); with ``windows="each"`` it applies to the first window.
 
     Returns
     -------
@@ -113,11 +168,15 @@ def clairvoyant_bound(
     """
     from .robot_ocp import check_point, solve_robot
 
+    if options.windows == "each":
+        return _each_window(problem, plan, options, clairvoyant_bound, entry)
     t0 = time.perf_counter()
     win = _window("robot", problem, plan, options)
     if isinstance(win, BoundResult):
         return win
-    raw = solve_robot(problem.robot, problem.limits.a_max, win, options)
+    if entry is not None:
+        win = dataclasses.replace(win, entry_speed=entry.speed)
+    raw = solve_robot(problem.robot, problem.limits.a_max, win, options, entry=entry)
     X = raw["X"]
     s_dot = (X[2] * np.cos(X[1]) - X[3] * np.sin(X[1])) / (1.0 - np.concatenate([win.kappa, win.kappa[-1:]]) * X[0])
     return _finish(
@@ -125,18 +184,22 @@ def clairvoyant_bound(
     )
 
 
-def _pointmass_on(problem: Problem, win: Window, options: BoundOptions) -> BoundResult:
+def _pointmass_on(problem: Problem, win: Window, options: BoundOptions, entry: EntryState | None) -> BoundResult:
     from .pointmass import solve_pointmass
 
     t0 = time.perf_counter()
-    raw = solve_pointmass(problem, win, options)
+    raw = solve_pointmass(problem, win, options, entry)
     X = raw["X"]
     s_dot = X[2] * np.cos(X[1]) / (1.0 - np.concatenate([win.kappa, win.kappa[-1:]]) * X[0])
     return _finish("pointmass", win, raw, X[2], s_dot, lambda: {"capacity": raw["capacity"]}, t0)
 
 
 def pointmass_bound(
-    problem: Problem, *, plan: VelocityPlan | None = None, options: BoundOptions = DEFAULT_OPTIONS
+    problem: Problem,
+    *,
+    plan: VelocityPlan | None = None,
+    options: BoundOptions = DEFAULT_OPTIONS,
+    entry: EntryState | None = None,
 ) -> BoundResult:
     """The same bound for a point at the axle midpoint with the robot's cornering capacity.
 
@@ -144,7 +207,11 @@ def pointmass_bound(
     ``info["capacity"]`` holds the cornering capacity c per distinct friction
     coefficient of the window (mu as text -> c).
     """
+    if options.windows == "each":
+        return _each_window(problem, plan, options, pointmass_bound, entry)
     win = _window("pointmass", problem, plan, options)
     if isinstance(win, BoundResult):
         return win
-    return _pointmass_on(problem, win, options)
+    if entry is not None:
+        win = dataclasses.replace(win, entry_speed=entry.speed)
+    return _pointmass_on(problem, win, options, entry)

@@ -23,14 +23,16 @@ from ..robot import Robot
 FloatArray = NDArray[np.float64]
 
 
-def cornering_capacity(robot: Robot, props: MassProperties, v: float, mu: ArrayLike, iterations: int = 60) -> FloatArray:
-    """Largest steady lateral acceleration at speed ``v`` (m/s, > 0) over ``mu g`` (-), per ``mu`` (any shape).
+def cornering_capacity(robot: Robot, props: MassProperties, v: ArrayLike, mu: ArrayLike, iterations: int = 60) -> FloatArray:
+    """Largest steady lateral acceleration at speed ``v`` (m/s, > 0) over ``mu g`` (-); ``v`` and ``mu``
+    broadcast (any shapes).
 
     Bisection on the lateral acceleration a_y in (0, 2 mu g], where the friction use rises from 0.
     """
-    if not v > 0:
-        raise ValueError(f"expected a positive speed, got {v!r}")
-    mu = np.asarray(mu, dtype=float)
+    v = np.asarray(v, dtype=float)
+    if not np.all(v > 0):
+        raise ValueError(f"expected positive speeds, got {v!r}")
+    v, mu = np.broadcast_arrays(v, np.asarray(mu, dtype=float))
     lo = np.zeros(mu.shape)
     hi = np.full(mu.shape, 2.0) * mu * GRAVITY
     for _ in range(iterations):

@@ -27,8 +27,10 @@ from ..quasistatic import GRAVITY
 from .capacity import cornering_capacity
 from .nlp import ProgramCache, ipopt_solver, rk4, solve
 from .robot_ocp import CURVATURE_MARGIN
-from .window import BoundOptions, Window
+from .window import BoundOptions, EntryState, Window
 
+#: Least speed (m/s) at which the cornering capacity is taken (it falls to 0 with the speed).
+CAPACITY_SPEED_MIN = 0.3
 #: States (e, chi, v), controls (a_t, a_n), interval parameters (ds, kappa, c mu g), globals (v_min, reg, length).
 NX, NC, NPI, NG = 3, 2, 3, 3
 
@@ -74,20 +76,23 @@ PROGRAMS = ProgramCache(_build)
 
 
 def interval_capacity(problem: Problem, win: Window) -> tuple[np.ndarray, dict[str, float]]:
-    """c per interval (-), shape (N,), at the entry speed; and c per distinct mu of the window (mu as text -> c)."""
+    """c per interval (-), shape (N,): at the plan's speed there (at least :data:`CAPACITY_SPEED_MIN`),
+    so that the point can follow the plan wherever the robot can; and c per distinct mu of the window at
+    the entry speed (mu as text -> c), for reports."""
     c = np.zeros(win.n)
     table: dict[str, float] = {}
+    speed = np.maximum(0.5 * (win.plan_v[:-1] + win.plan_v[1:]), CAPACITY_SPEED_MIN)
     keys = list(zip(win.props, win.mu.tolist()))
     for key in dict.fromkeys(keys):
         props, mu = key
         sel = np.array([k == key for k in keys])
-        c[sel] = value = float(cornering_capacity(problem.robot, props, max(win.entry_speed, 1e-3), mu))
-        table.setdefault(f"{mu:g}", value)
+        c[sel] = cornering_capacity(problem.robot, props, speed[sel], mu)
+        table.setdefault(f"{mu:g}", float(cornering_capacity(problem.robot, props, max(win.entry_speed, CAPACITY_SPEED_MIN), mu)))
     return c, table
 
 
-def solve_pointmass(problem: Problem, win: Window, options: BoundOptions) -> dict[str, Any]:
-    """Solve the point-mass program on ``win``."""
+def solve_pointmass(problem: Problem, win: Window, options: BoundOptions, entry: EntryState | None = None) -> dict[str, Any]:
+    """Solve the point-mass program on ``win``, from ``entry`` if given (the point moves as the axle midpoint)."""
     n = win.n
     prog, built = PROGRAMS.get((n, options.tol, options.max_iter), n, options)
     cap, table = interval_capacity(problem, win)
@@ -101,16 +106,20 @@ def solve_pointmass(problem: Problem, win: Window, options: BoundOptions) -> dic
     C0 = np.zeros((NC, n))
     C0[0] = win.plan_a
     C0[1] = v[:-1] ** 2 * win.kappa
-    box = np.array([10.0, 1.4, 10.0])
+    box = np.array([10.0, 1.2, 10.0])
     lbX = np.tile(-box[:, None], (1, n + 1))
     ubX = np.tile(box[:, None], (1, n + 1))
     lbX[2] = options.v_min
+    lbX[0], ubX[0] = win.offset_box(CURVATURE_MARGIN, box[0])
     v0 = win.entry_speed
     if win.free_start:
         lbX[:, 0] = (-1.0, -0.5, options.v_min)
         ubX[:, 0] = (1.0, 0.5, v0)
     else:
         lbX[:, 0] = ubX[:, 0] = (0.0, 0.0, v0)
+    if entry is not None:
+        slip = float(np.arctan2(entry.lateral_velocity, entry.speed))
+        lbX[:, 0] = ubX[:, 0] = (entry.offset, entry.heading_error + slip, float(np.hypot(entry.speed, entry.lateral_velocity)))
     if options.terminal:
         lbX[:2, n] = ubX[:2, n] = 0.0
         ubX[2, n] = win.plan_v[-1]

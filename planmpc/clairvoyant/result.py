@@ -51,9 +51,10 @@ class BoundResult:
     message : why, when not SOLVED ("" otherwise)
     s : arc length of the solution's nodes (m), shape (N + 1,) (empty unless SOLVED)
     e : lateral offset from the path at the nodes (m, + left), shape (N + 1,)
-    speed : speed along the path's tangent... the model's forward speed at the nodes (m/s), shape (N + 1,):
-        the axle's body-frame forward speed u (robot) or the point's speed v (point mass)
+    speed : the model's forward speed at the nodes (m/s), shape (N + 1,): the axle's body-frame
+        forward speed u (robot) or the point's speed v (point mass)
     plan_speed : the nominal plan's speed at the nodes (m/s), shape (N + 1,)
+    t : time of the nodes from the window's start (s), shape (N + 1,)
     info : model-specific details (e.g. the cornering capacity of the point mass)
     """
 
@@ -72,6 +73,7 @@ class BoundResult:
     e: FloatArray = field(default_factory=_empty, repr=False)
     speed: FloatArray = field(default_factory=_empty, repr=False)
     plan_speed: FloatArray = field(default_factory=_empty, repr=False)
+    t: FloatArray = field(default_factory=_empty, repr=False)
     info: dict[str, Any] = field(default_factory=dict)
 
     @property
@@ -80,7 +82,7 @@ class BoundResult:
         return self.status is BoundStatus.SOLVED
 
     def as_dict(self, arrays: bool = False) -> dict[str, Any]:
-        """JSON-ready dict; NaN becomes None. ``arrays``: add s, e, speed, plan_speed, downsampled to at most
+        """JSON-ready dict; NaN becomes None. ``arrays``: add t, s, e, speed, plan_speed, downsampled to at most
         :data:`DICT_SAMPLES` nodes (both ends kept)."""
 
         def num(x: float) -> float | None:
@@ -102,6 +104,6 @@ class BoundResult:
         }
         if arrays and len(self.s):
             idx = np.unique(np.linspace(0, len(self.s) - 1, min(len(self.s), DICT_SAMPLES)).round().astype(int))
-            for name in ("s", "e", "speed", "plan_speed"):
+            for name in ("t", "s", "e", "speed", "plan_speed"):
                 out[name] = [float(x) for x in getattr(self, name)[idx]]
         return out

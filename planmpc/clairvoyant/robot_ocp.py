@@ -9,8 +9,9 @@ the nominal path. States at the grid nodes (Frenet, relative to the path):
 lateral offset e (m, + left), heading error chi (rad), body-frame forward
 speed u and lateral velocity w of the axle midpoint (m/s), yaw rate r
 (rad/s). Controls, constant on each interval: du/dt, dw/dt (m/s^2), dr/dt
-(rad/s^2) and the right wheel's lateral force over m g (the split of the
-lateral force between the wheels is free). In time,
+(rad/s^2), the right wheel's share beta in [0, 1] of the lateral force (the
+split between the wheels is free; splits of opposite sign never help), and a
+slip compliance zeta >= 0 at each end of the interval (below). In time,
 
     de/dt = u sin chi + w cos chi,   ds/dt = (u cos chi - w sin chi) / (1 - kappa e),
     dchi/dt = r - kappa ds/dt,       d(u, w, r)/dt = controls,
@@ -24,20 +25,49 @@ its rolling resistance), each motor's current and voltage at the wheels'
 rolling speeds (:mod:`planmpc.actuation`'s model, Coulomb friction through
 ``tanh``), ``ds/dt >= v_min`` and ``1 - kappa e >= 0.1``; ``|du/dt| <= a_max``.
 Not ``v_max``, ``omega_max`` or ``alpha_max``: they are the planners' limits,
-not physics. At the nodes the yaw rate may step (:attr:`Window.steps`): by
-``lambda u (kappa_after - kappa_before)``, lambda in [0, 1].
+not physics. At the nodes the yaw rate may step (:attr:`.window.Window.steps`):
+by ``lambda u (kappa_after - kappa_before)``, lambda in [0, 1], at node 0
+over the range the lead-in allows and, with ``yaw_steps``, at every section
+junction by at most the path's own step (the planners' model has these
+steps; allowing them is a relaxation).
 
-Start (node 0): e = chi = w = 0, u = the plan's speed, r = u kappa_before
-with the step at node 0 (so r is free between the plan's yaw rates before
-and after s0). End: e = chi = w = 0, r = u kappa, u <= the plan's speed.
-Objective: eps with ``-eps <= e_k <= eps`` at every node, plus
-``regularisation`` times the controls' mean square in units of g (the lateral
-split against an even one), which moves eps by at most that term's value at
-the optimum (about 1e-7 m).
+Sideslip (:attr:`.window.BoundOptions.sideslip`)
+-----------------------------------------------
+``"free"`` (default): w is free and every tyre force anywhere inside its
+circle, the widest relaxation of a rigid robot on tyres that never give more
+than mu N. It lets the robot skate: sliding sideways with the body yawed
+across the path on forces that push along the slide, which no tyre gives, so
+the bound is loose, and it falls as the grid is refined.
 
-The program depends on the robot (geometry and motors) and the number of
-intervals only; everything else is a parameter, so it is built once per
-(robot, N) and re-solved.
+``"tyre"``: only what isotropic tyres whose force opposes their slip allow
+(the brush tyre of :mod:`planmpc.dynamics.tyre` is one), in steady state.
+Both driven wheels slide sideways at the axle's w, so their lateral forces
+both oppose w and vanish with it: ``w = -zeta fy / (m g)`` with ``zeta >= 0``
+(one row per point). Below full sliding a brush tyre of slip stiffness k per
+unit load slides sideways no faster than
+``V_i |fy_i| / ((k / 3) (n_i - |F_i| / mu))`` with
+``V_i = (|u_i| + speed floor) / (1 - 3 mu / k)`` and u_i the wheel's rolling
+speed (from the brush law and ``1 - (1 - q)^(1/3) <= q / (1 - q)``); at full
+sliding (``|F_i| = mu n_i``) as fast as it likes. The no-slip motion (w = 0,
+any split) is always allowed. The relaxation length's lag is left out (3 cm
+of rolling for the paper robot). Tighter than ``"free"``, but ipopt needs
+several times the iterations.
+
+``"none"``: w = 0, the planners' model. No motion exists when the patch starts
+where the plan already needs more friction than the patch has (ice inside a
+curve at the dry cornering speed), and it is not a relaxation of a robot that
+can slide.
+
+Start (node 0): e = chi = w = 0, u = the plan's speed, r from the lead-in's
+range (or an :class:`.window.EntryState`). End: e = chi = w = 0, r = u kappa,
+u <= the plan's speed. Objective: eps with ``-eps <= e_k <= eps`` at every
+node, plus ``regularisation`` times the controls' mean square in units of g
+(the split against an even one), which moves eps by at most that term's value
+at the optimum (about 1e-7 m).
+
+The program depends on the robot (geometry, motors, tyres) and the number of
+intervals only; everything else is a parameter (the sideslip models differ
+in bounds only), so it is built once per (robot, N) and re-solved.
 """
 
 from __future__ import annotations
@@ -51,7 +81,7 @@ from ..actuation import motor_current, motor_voltage, wheel_torque
 from ..quasistatic import GRAVITY, body_contact_forces
 from ..robot import Robot
 from .nlp import ProgramCache, rk4, ipopt_solver, solve
-from .window import BoundOptions, Window
+from .window import BoundOptions, EntryState, Window
 
 #: States (e, chi, u, w, r); controls (du, dw, dr, beta, zeta_0, zeta_1): beta the right wheel's share of the
 #: lateral force, zeta the slip compliance at the interval's start and end (w = -zeta fy / (m g));
@@ -63,7 +93,7 @@ N_POINT_ROWS = 13
 #: Least 1 - kappa e (-): the motion stays away from the path's centres of curvature.
 CURVATURE_MARGIN = 0.1
 #: Boxes on the states and controls, far outside anything the solutions reach; they keep ipopt's steps finite.
-STATE_BOX = np.array([10.0, 1.4, 10.0, 5.0, 20.0])
+STATE_BOX = np.array([10.0, 1.2, 10.0, 5.0, 20.0])
 CONTROL_LO = np.array([-np.inf, -50.0, -200.0, 0.0, 0.0, 0.0])  # du is boxed by a_max
 CONTROL_HI = np.array([np.inf, 50.0, 200.0, 1.0, 1e3, 1e3])
 #: Smoothing (N) of the tyre force magnitude at zero force.
@@ -205,6 +235,8 @@ def initial_guess(win: Window) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     X[2] = v
     X[4] = v * k_before
     lam = win.steps.astype(float)
+    if win.kappa_step[0] != 0.0:
+        lam[0] = (win.kappa[0] - win.kappa_before) / win.kappa_step[0]
     C = np.zeros((NC, n))
     C[0] = win.plan_a
     C[2] = win.plan_a * win.kappa
@@ -224,9 +256,11 @@ def solve_robot(
     win: Window,
     options: BoundOptions,
     guess: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None,
+    entry: EntryState | None = None,
 ) -> dict[str, Any]:
     """Solve the robot program on ``win`` from ``guess`` (states, step fractions, controls; by default
-    :func:`initial_guess`): the raw solution and the arrays the result needs."""
+    :func:`initial_guess`), starting from ``entry`` if given (else the plan's state): the raw solution
+    and the arrays the result needs."""
     n = win.n
     key = (_robot_key(robot), n, options.tol, options.max_iter)
     prog, built = PROGRAMS.get(key, robot, n, options)
@@ -240,6 +274,7 @@ def solve_robot(
     lbX = np.tile(-STATE_BOX[:, None], (1, n + 1))
     ubX = np.tile(STATE_BOX[:, None], (1, n + 1))
     lbX[2] = 0.0
+    lbX[0], ubX[0] = win.offset_box(CURVATURE_MARGIN, STATE_BOX[0])
     v0 = win.entry_speed
     if win.free_start:
         lbX[:, 0] = (-1.0, -0.5, options.v_min, -0.5, -5.0)
@@ -252,6 +287,9 @@ def solve_robot(
         ubX[2, n] = win.plan_v[-1]
     ub_lam = win.steps.astype(float)
     if win.free_start:
+        ub_lam[0] = 0.0
+    if entry is not None:
+        lbX[:, 0] = ubX[:, 0] = (entry.offset, entry.heading_error, entry.speed, entry.lateral_velocity, entry.yaw_rate)
         ub_lam[0] = 0.0
     lbC = np.tile(CONTROL_LO[:, None], (1, n))
     ubC = np.tile(CONTROL_HI[:, None], (1, n))

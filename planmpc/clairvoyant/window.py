@@ -30,12 +30,16 @@ from ..body import MassProperties
 from ..planning.pieces import breakpoints
 from ..planning.trajectory import Trajectory
 from ..problem import Problem
+from ..surface import Patch
 
 FloatArray = NDArray[np.float64]
 
-SideslipModel = Literal["tyre", "free", "none"]
+SideslipModel = Literal["free", "tyre", "none"]
+WindowMode = Literal["first", "each"]
 #: The sideslip models of :attr:`BoundOptions.sideslip`.
-SIDESLIP_MODELS: tuple[SideslipModel, ...] = ("tyre", "free", "none")
+SIDESLIP_MODELS: tuple[SideslipModel, ...] = ("free", "tyre", "none")
+#: The window modes of :attr:`BoundOptions.windows`.
+WINDOW_MODES: tuple[WindowMode, ...] = ("first", "each")
 
 #: Grid sizes a program is built for: a geometric ladder (ratio 2^(1/4)) rounded up to multiples of 8.
 GRID_SIZES: tuple[int, ...] = tuple(sorted({int(8 * math.ceil(16 * 2 ** (k / 4) / 8)) for k in range(48)}))
@@ -57,9 +61,15 @@ class BoundOptions:
         path's own step at the current speed (the planners' model does; a relaxation) instead of only at s0
     terminal : require the motion to end back on the path (e = chi = w = 0, r = u kappa) no faster than the plan
     motors : impose the motors' current and voltage limits (robot bound)
-    sideslip : how the robot's axle may slide sideways (robot bound): ``"tyre"`` (default) as tyres whose
-        force opposes their slip allow it, ``"free"`` with any forces inside the friction circles, ``"none"``
-        not at all (w = 0, the planners' model); see :mod:`planmpc.clairvoyant`
+    sideslip : how the robot's axle may slide sideways (robot bound): ``"free"`` (default) with any forces
+        inside the friction circles, ``"tyre"`` as tyres whose force opposes their slip allow it, ``"none"``
+        not at all (w = 0, the planners' model); see :mod:`.robot_ocp`
+    windows : ``"first"`` (default): one window from the first patch, knowing every patch from there on;
+        ``"each"``: one window per group of patches (a patch that starts within ``after`` of the group's
+        end joins it), each from the plan's state at its first patch and knowing only its own patches;
+        the bound is the largest (valid only for controllers that are back on the plan at each group)
+    lead_in : the yaw rate at s0 may be the plan's at any point of the last ``lead_in`` metres before s0 or
+        just after it (m): the controllers round the plan's yaw-rate steps at junctions into ramps
     regularisation : weight (m) of the controls' mean square (in units of g) added to the objective;
         it moves the optimum by at most its own value at the optimum
     tol : ipopt's tolerance
@@ -73,10 +83,32 @@ class BoundOptions:
     yaw_steps: bool = True
     terminal: bool = True
     motors: bool = True
-    sideslip: SideslipModel = "tyre"
+    sideslip: SideslipModel = "free"
+    lead_in: float = 0.5
+    windows: WindowMode = "first"
     regularisation: float = 1e-6
-    tol: float = 1e-9
-    max_iter: int = 3000
+    tol: float = 1e-8
+    max_iter: int = 500
+
+
+@dataclass(frozen=True)
+class EntryState:
+    """A robot's state where its wheels touch the first patch, in place of the nominal plan's.
+
+    Attributes
+    ----------
+    speed : body-frame forward speed u of the axle midpoint (m/s), > 0
+    yaw_rate : yaw rate r (rad/s)
+    offset : lateral offset e from the path (m, + left)
+    heading_error : heading minus the path's heading (rad)
+    lateral_velocity : body-frame lateral velocity w of the axle midpoint (m/s)
+    """
+
+    speed: float
+    yaw_rate: float
+    offset: float = 0.0
+    heading_error: float = 0.0
+    lateral_velocity: float = 0.0
 
 
 class WindowError(Exception):
@@ -94,13 +126,14 @@ class Window:
     mu : true friction coefficient per interval (-), shape (N,)
     mass : per interval (m, x_g, y_g, h, I_zz) with the loads on board (kg, m, m, m, kg m^2), shape (N, 5)
     props : the same as mass properties, one per interval
-    kappa_step : curvature step at each node, after minus before (1/m), shape (N + 1,); node 0 against the
-        section before the window
+    kappa_step : curvature step at each node, after minus before (1/m), shape (N + 1,); node 0: the
+        range of the curvatures over the lead-in and just after s[0], highest minus lowest
     steps : nodes where the yaw rate may step (node 0 always, when its curvature steps), shape (N + 1,)
     plan_v : nominal plan's speed at the nodes (m/s), shape (N + 1,)
     plan_a : nominal plan's acceleration at the interval midpoints (m/s^2), shape (N,)
     entry_speed : plan speed at s[0] (m/s)
-    kappa_before : curvature just before s[0] (1/m)
+    kappa_before : the lowest curvature over the lead-in and just after s[0] (1/m): the yaw rate at
+        s[0] lies between entry_speed times it and times it plus kappa_step[0]
     free_start : whether the state at s[0] is free (a patch met below ``v_cut``)
     patch_start : the first patch's start (m), at or before s[0]
     """
@@ -129,6 +162,17 @@ class Window:
         """Interval lengths (m), shape (N,)."""
         return np.diff(self.s)
 
+    def offset_box(self, margin: float, box: float) -> tuple[FloatArray, FloatArray]:
+        """Bounds on the lateral offset e at the nodes (m), shape (N + 1,) each: within ``box`` of the path
+        and ``1 - kappa e >= margin`` on the intervals on both sides (away from the centres of curvature)."""
+        lo, hi = np.full(self.n + 1, -box), np.full(self.n + 1, box)
+        for side, kappa in ((slice(None, -1), self.kappa), (slice(1, None), self.kappa)):
+            with np.errstate(divide="ignore"):
+                limit = (1.0 - margin) / kappa
+            hi[side] = np.where(kappa > 0, np.minimum(hi[side], limit), hi[side])
+            lo[side] = np.where(kappa < 0, np.maximum(lo[side], limit), lo[side])
+        return lo, hi
+
 
 def patch_span(problem: Problem) -> tuple[float, float] | None:
     """First patch start and last patch end (m), clipped to the path; None without a patch on it."""
@@ -149,6 +193,22 @@ def _crossings(traj: Trajectory, v_cut: float) -> tuple[FloatArray, FloatArray, 
     s0, s1 = traj.s0, traj.segment_end_s
     v1 = traj.v0 + traj.a0 * T + 0.5 * traj.jerk * T * T
     return s0, s1, np.stack([traj.v0, v1])
+
+
+def patch_groups(problem: Problem, after: float) -> list[tuple[Patch, ...]]:
+    """The patches on the path in groups: a patch that starts within ``after`` (m) of a group's end joins it."""
+    length = problem.path.length
+    on = sorted(
+        (p for p in problem.surface.patches if min(p.s_end, length) - max(p.s_start, 0.0) > MERGE_TOL),
+        key=lambda p: p.s_start,
+    )
+    groups: list[list[Patch]] = []
+    for patch in on:
+        if groups and patch.s_start <= max(q.s_end for q in groups[-1]) + after:
+            groups[-1].append(patch)
+        else:
+            groups.append([patch])
+    return [tuple(g) for g in groups]
 
 
 def _first_reaching(traj: Trajectory, s_from: float, v_cut: float) -> float | None:
@@ -235,9 +295,12 @@ def build_window(problem: Problem, trajectory: Trajectory, options: BoundOptions
     piece_of = np.repeat(np.arange(len(count)), count)
     props = [problem.mass_properties_at(float(m)) for m in piece_mid]
     mass = np.array([[p.mass, *p.cog, p.yaw_inertia] for p in props])[piece_of]
-    before = float(path.curvatures[path.section_index(start - MERGE_TOL)]) if start > MERGE_TOL else float(kappa[0])
+    # The yaw rate at s0 may be anything the plan's curvature takes over the lead-in (and just after s0).
+    sec = path.section_index(np.array([max(start - options.lead_in, 0.0), start]))
+    lead = np.append(path.curvatures[sec[0] : sec[1] + 1], kappa[0])
+    before = float(np.min(lead))
     kappa_step = np.zeros(len(s))
-    kappa_step[0] = kappa[0] - before
+    kappa_step[0] = float(np.max(lead)) - before
     kappa_step[1:-1] = kappa[1:] - kappa[:-1]
     steps = kappa_step != 0.0
     if not options.yaw_steps:
