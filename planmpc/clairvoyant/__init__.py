@@ -60,9 +60,12 @@ continuous problem with its global optimum, and these qualify it:
   value that changes with the grid (see the README for the numbers).
 
 The point-mass bound uses a capacity circle of radius c mu g, c the robot's
-cornering capacity at the entry speed (:mod:`.capacity`); it is not a
-relaxation of the robot (the robot accelerates harder than it corners), but
-cheap, well conditioned and close.
+cornering capacity (:mod:`.capacity`) at the plan's speed; it is not a
+relaxation of the robot (the robot accelerates harder than it corners, and a
+sliding robot can point its tyre forces elsewhere), but cheap, well
+conditioned and converged with the grid. Measured on generated S-curves
+(``tests/test_clairvoyant.py``): the free-sliding robot bound is at most the
+point-mass bound.
 """
 
 from __future__ import annotations

@@ -6,13 +6,19 @@ normal accelerations a_t, a_n (m/s^2) with
 
     a_t^2 + a_n^2 <= (c mu g)^2,   |a_t| <= a_max,
 
-c the robot's cornering capacity (:func:`.capacity.cornering_capacity`) at
-the window's entry speed, with the interval's mu and loads. In time
-``de/dt = v sin chi``, ``ds/dt = v cos chi / (1 - kappa e)``,
+c the robot's cornering capacity (:func:`.capacity.cornering_capacity`) with
+the interval's mu and loads, at the nominal plan's speed on the interval (the
+entry speed on the patch's first interval). Not at the entry speed throughout:
+c falls with the speed (the CoG ahead of the axle swings out with r^2 x_g), so
+the capacity at the entry speed is short of what the plan uses on slower, tight
+dry corners later in the window, and the point could not follow the plan there.
+In time ``de/dt = v sin chi``, ``ds/dt = v cos chi / (1 - kappa e)``,
 ``dchi/dt = a_n / v - kappa ds/dt``, ``dv/dt = a_t``; the window, grid, RK4
 along s, start and end conditions and the objective are the robot bound's
 (:mod:`.robot_ocp`), without the yaw rate: the point's curvature a_n / v may
-jump, so it needs no yaw-rate steps. Built once per N.
+jump, so it needs no yaw-rate steps. The constraints depend on the controls
+only, so the value converges with the grid (unlike the robot's). Built once
+per N.
 """
 
 from __future__ import annotations
