@@ -71,11 +71,15 @@ def plot_bounds(
             top = max(top, float(np.max(res.speed)))
     if np.isfinite(window.s_start):
         ax_v.set_xlim(max(0.0, window.s_start - 2.0), min(problem.path.length, window.s_end + 1.0))
+    else:
+        ax_v.set_xlim(0.0, problem.path.length)
+        ax_v.text(0.5, 0.5, f"no bound: {window.message}", transform=ax_v.transAxes, ha="center", va="center")
     ax_v.set_ylim(0.0, 1.15 * top)
     ax_v.set_xlabel("arc length s (m)")
     ax_v.set_ylabel("speed (m/s)")
     ax_v.set_title("speed along the path of the bounds' optimal motions (shaded: patches)")
     handles, labels = ax_v.get_legend_handles_labels()
-    unique = dict(zip(labels, handles))
-    ax_v.legend(unique.values(), unique.keys(), loc="upper left", bbox_to_anchor=(1.01, 1.0))
+    if handles:
+        unique = dict(zip(labels, handles))
+        ax_v.legend(unique.values(), unique.keys(), loc="upper left", bbox_to_anchor=(1.01, 1.0))
     return style.save(fig, file)
