@@ -37,6 +37,7 @@ COMMAND_MODULES = (
     "plan",
     "compare",
     "simulate",
+    "bound",
     "experiment",
     "sweep",
     "bench",
