@@ -43,7 +43,7 @@ TIMING = ("median_ms", "p95_ms", "max_ms")
 
 def deterministic(record: dict[str, Any]) -> dict[str, Any]:
     """A results line without its wall-clock fields."""
-    out = {k: v for k, v in record.items() if k != "wall_s"}
+    out = {k: v for k, v in record.items() if k not in ("wall_s", "bound_s")}
     if out.get("result") is not None:
         result = dict(out["result"])
         result["mpc"] = {k: v for k, v in result["mpc"].items() if k not in TIMING}

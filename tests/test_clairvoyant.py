@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import dataclasses
 import math
 
 import numpy as np
@@ -112,9 +113,9 @@ def test_half_turn_on_ice_entered_too_fast_gives_the_circle_it_can_hold():
     """
     radius, v, mu = 1.0, 1.5, 0.15
     arc_end = 3.0 + math.pi * radius
-    problem = problem_from_toml(
-        _line_arc_line(radius, 180.0, (3.0, arc_end, mu), f"[path]\nv_start = {v}\nv_end = {v}\n[limits]\na_max = 1e-4")
-    )
+    # a_max is below the problem files' documented range (0.01 m/s^2): set on the parsed problem.
+    loaded = problem_from_toml(_line_arc_line(radius, 180.0, (3.0, arc_end, mu), f"[path]\nv_start = {v}\nv_end = {v}"))
+    problem = dataclasses.replace(loaded, limits=dataclasses.replace(loaded.limits, a_max=1e-4))
     c = _capacity_by_bisection(problem, v, mu)
     assert 0.6 < c < 0.75  # the castor carries load but no side force; the yaw moment needs traction
     rho = v * v / (c * mu * GRAVITY)

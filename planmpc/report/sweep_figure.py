@@ -51,9 +51,13 @@ def plot_error_cdf(records: Sequence[dict[str, Any]], controllers: Sequence[str]
             e = np.sort([r["result"]["error"]["max"] for r in rec if r["controller"] == c])
             if e.size:
                 ax.step(np.maximum(e, lo), np.arange(1, e.size + 1) / e.size, where="post", color=colour(c, controllers), lw=1.6, label=f"{c} ({e.size} runs)")
-        bounds = np.sort([b for b in {r["problem"]: r.get("bound") for r in rec}.values() if b is not None])
-        if bounds.size:
-            ax.step(np.maximum(bounds, lo), np.arange(1, bounds.size + 1) / bounds.size, where="post", color="k", ls="--", lw=1.2, label=f"clairvoyant bound ({bounds.size} scenarios)")
+        # The bound depends on the state a run reaches the patch in: draw that of one controller's runs.
+        with_bound = [c for c in controllers if any(r["controller"] == c and r.get("bound") is not None for r in rec)]
+        if with_bound:
+            ref = "combined" if "combined" in with_bound else with_bound[0]
+            bounds = np.sort([r["bound"] for r in rec if r["controller"] == ref and r.get("bound") is not None])
+            ax.step(np.maximum(bounds, lo), np.arange(1, bounds.size + 1) / bounds.size, where="post", color="k", ls="--", lw=1.2,
+                    label=f"clairvoyant bound of the {ref} runs ({bounds.size})")
         ax.set_xscale("log")
         ax.set_xlim(lo, None)
         ax.set_ylim(0, 1.02)
@@ -144,19 +148,16 @@ def plot_worst_tracks(
         draw_path(ax, problem, label_sections=False)
         rec = by_name[name]
         seed = min(int(r["seed"]) for r in rec)
-        bound = next((r.get("bound") for r in rec if r.get("bound") is not None), None)
         for c in controllers:
             r = next((x for x in rec if x["controller"] == c and int(x["seed"]) == seed), None)
             if r is None:
                 continue
             xy = track((r["problem"], r["fingerprint"], c, seed))
             err = r["result"]["error"]["max"]
+            b = "" if r.get("bound") is None else f" (bound {100 * r['bound']:.0f})"
             if xy is not None:
-                ax.plot(xy[:, 0], xy[:, 1], color=colour(c, controllers), lw=1.3, label=f"{c}: max {100 * err:.0f} cm")
-        title = f"{name} (seed {seed})"
-        if bound is not None:
-            title += f": bound {100 * bound:.0f} cm"
-        ax.set_title(title, fontsize=9)
+                ax.plot(xy[:, 0], xy[:, 1], color=colour(c, controllers), lw=1.3, label=f"{c}: max {100 * err:.0f} cm{b}")
+        ax.set_title(f"{name} (seed {seed})", fontsize=9)
         handles, labels = ax.get_legend_handles_labels()
         unique = dict(zip(labels, handles))
         ax.legend(unique.values(), unique.keys(), loc="best", fontsize=6)

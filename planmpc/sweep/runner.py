@@ -1,20 +1,23 @@
 """Run a sweep: every scenario x controller x seed, resumably, on an engine, then summarise.
 
-Order of work: each scenario with a friction patch first gets its bound
-(:func:`~.tasks.bound_one`), then its runs (:func:`~.tasks.run_one`), so
-that every results line carries its scenario's bound; scenarios without a
-patch (bound null) and scenarios whose bound is cached start with their runs.
-The queue holds everything at once, so no worker waits.
+Order of work: controller by controller (all scenarios of the first, then of
+the next), so that when a controller that reaches a patch in the same state as
+an earlier one runs, the earlier run's bound is known and handed to it
+(:attr:`~.tasks.RunSpec.known_bounds`). Tasks are submitted a few per worker
+at a time (:data:`IN_FLIGHT_PER_WORKER`), each with the bounds known when it
+is submitted, so no worker waits and little is solved twice.
 
 Resumption: runs already in ``DIR/results.jsonl`` (same scenario
-fingerprint, controller, seed) are skipped and bounds in ``DIR/bounds.jsonl``
-are reused. A worker that dies (or a node that is lost) only costs the tasks
-it was running: they are submitted again, at most :data:`MAX_TRIES` times.
-An interrupted sweep stops at once; every finished run is on disk.
+fingerprint, controller, seed) are skipped; solved bounds are kept in
+``DIR/bounds.jsonl`` and reused. A worker that dies (or a node that is lost)
+only costs the tasks it was running: they are submitted again, at most
+:data:`MAX_TRIES` times. An interrupted sweep stops at once; every finished
+run is on disk.
 """
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import sys
 import time
@@ -26,10 +29,12 @@ from typing import Any, Sequence
 from .engine import DaskEngine, Engine, ProcessEngine
 from .sources import SweepScenario, SweepSource
 from .store import SweepStore
-from .tasks import BoundOutcome, RunOutcome, RunSpec, bound_one, run_one
+from .tasks import EntryKey, RunOutcome, RunSpec, run_one
 
 #: Submissions of one task before the sweep gives up on it (it stays missing, for the next resume).
 MAX_TRIES = 3
+#: Tasks kept submitted per worker (the rest wait in the runner, to be handed the bounds known by then).
+IN_FLIGHT_PER_WORKER = 2
 
 
 @dataclass(frozen=True)
@@ -50,13 +55,13 @@ class SweepRequest:
     nmpc_mode: str = "rti"
 
     def runs(self) -> list[RunSpec]:
-        """Every run, in order: scenario, then seed, then controller."""
+        """Every run, in order: controller, then scenario, then seed."""
         return [
             RunSpec(sc.ref, c, seed, self.nmpc_mode)
+            for c in self.controllers
             for src in self.sources
             for sc in src.scenarios
             for seed in range(*self.seeds)
-            for c in self.controllers
         ]
 
     def scenarios(self) -> list[SweepScenario]:
@@ -73,7 +78,7 @@ class SweepOutcome:
     directory : the output directory
     requested, skipped, ran, missing : runs asked for, found already done, run now, left undone (workers lost)
     errors : runs (of all requested) whose simulation raised
-    bounds_solved : bounds computed now
+    bounds_solved : bounds solved now (the others were known)
     workers : the engine's worker count
     engine : a description of the engine
     wall_s : wall time of the execution phase (s): from the engine's start to the last result
@@ -125,9 +130,10 @@ def _version() -> str:
     return __version__
 
 
-def run_record(outcome: RunOutcome, scenario: SweepScenario, bound: dict[str, Any]) -> dict[str, Any]:
+def run_record(outcome: RunOutcome, scenario: SweepScenario) -> dict[str, Any]:
     """The results line of a finished run (keys in docs/cli.md)."""
     spec, result = outcome.spec, outcome.result
+    bound = outcome.bound or NO_PATCH
     b = bound.get("bound")
     excess = result["error"]["max"] - b if result is not None and b is not None else None
     return {
@@ -141,30 +147,23 @@ def run_record(outcome: RunOutcome, scenario: SweepScenario, bound: dict[str, An
         "bound": b,
         "bound_pointmass": bound.get("pointmass"),
         "bound_status": bound.get("status"),
+        "bound_entry": bound.get("entry"),
         "excess": excess,
         "result": result,
         "error": outcome.error,
         "wall_s": outcome.wall_s,
+        "bound_s": outcome.bound_s,
         "scenario": scenario.params,
         "planmpc": _version(),
     }
 
 
-def bound_record(outcome: BoundOutcome) -> dict[str, Any]:
-    """The ``bounds.jsonl`` line of a scenario."""
-    name, fingerprint = outcome.scenario
-    return {
-        "problem": name,
-        "fingerprint": fingerprint,
-        "bound": outcome.bound,
-        "pointmass": outcome.pointmass,
-        "status": outcome.status,
-        "message": outcome.message,
-        "wall_s": outcome.wall_s,
-    }
+def bound_line(scenario: SweepScenario, key: EntryKey, bound: dict[str, Any]) -> dict[str, Any]:
+    """The ``bounds.jsonl`` line of a solved bound."""
+    return {"problem": scenario.name, "fingerprint": scenario.ref.fingerprint, "entry_key": list(key), **bound}
 
 
-NO_PATCH = {"bound": None, "pointmass": None, "status": "no_patch"}
+NO_PATCH: dict[str, Any] = {"bound": None, "pointmass": None, "status": "no_patch"}
 
 
 class _Progress:
@@ -207,6 +206,7 @@ def run_sweep(
     workers: int | None = None,
     scheduler: str | None = None,
     progress: bool = True,
+    bounds: bool = True,
 ) -> SweepOutcome:
     """Run what is missing of ``request`` into ``out`` and return the outcome (the summary is the caller's).
 
@@ -221,103 +221,98 @@ def run_sweep(
         an engine given here is not closed.
     progress
         Show progress on stderr.
+    bounds
+        Solve each run's clairvoyant bound (the most expensive part after the runs themselves).
     """
-    runs = request.runs()
+    runs = [dataclasses.replace(spec, bounds=bounds) for spec in request.runs()]
     scenarios = {sc.name: sc for sc in request.scenarios()}
     with SweepStore(out) as store:
         todo = [spec for spec in runs if not store.has_run(spec.key)]
         skipped = len(runs) - len(todo)
-        by_scenario: dict[str, list[RunSpec]] = {}
-        for spec in todo:
-            by_scenario.setdefault(spec.scenario.name, []).append(spec)
-        need_bound = [
-            scenarios[name]
-            for name in by_scenario
-            if scenarios[name].has_patch and store.bound((name, scenarios[name].ref.fingerprint)) is None
-        ]
         if skipped:
             _say(f"{skipped} of {len(runs)} runs are already in {store.directory}; running the other {len(todo)}", progress)
         if not todo:
             return _outcome(store, request, runs, skipped, 0, 0, 0, 0.0, 0.0, 1, "none")
-        if engine is None:
+        known: dict[str, dict[EntryKey, dict[str, Any]]] = {}
+        for line in store.bounds.records:
+            known.setdefault(line["fingerprint"], {})[tuple(line["entry_key"])] = {
+                k: v for k, v in line.items() if k not in ("problem", "fingerprint", "entry_key")
+            }
+        own = engine is None
+        if own:
             from .warmup import compile_models
 
-            compile_models([scenarios[name].ref for name in by_scenario], request.controllers)
-        own = engine is None
+            compile_models(list({spec.scenario.name: spec.scenario for spec in todo}.values()), request.controllers)
         t_start = time.perf_counter()
         engine = engine or make_engine(workers, scheduler)
-        _say(f"{len(todo)} runs and {len(need_bound)} bounds on {engine.description}", progress)
-        bar = _Progress(len(todo) + len(need_bound), progress, "sweep")
-        pending: dict[Any, tuple[str, Any, int]] = {}
+        _say(f"{len(todo)} runs on {engine.description}", progress)
+        bar = _Progress(len(todo), progress, "sweep")
+        queue = list(reversed(todo))  # popped from the end: in order
+        in_flight = max(1, IN_FLIGHT_PER_WORKER * engine.workers)
+        pending: dict[Any, tuple[RunSpec, int]] = {}
         generation = [0]
         tries: Counter[Any] = Counter()
-        ran = bounds = missing = 0
+        ran = solved = missing = 0
         task_s = 0.0
 
-        def task_id(kind: str, item: Any) -> tuple[str, Any]:
-            return (kind, item.name if kind == "bound" else item.key)
-
-        def submit(kind: str, item: Any) -> None:
-            tries[task_id(kind, item)] += 1
-            if kind == "bound":
-                future = engine.submit(bound_one, item.ref, key=f"bound-{item.name}-{item.ref.fingerprint[:8]}")
-            else:
-                future = engine.submit(run_one, item, key=f"run-{item.scenario.name}-{item.controller}-s{item.seed}")
-            pending[future] = (kind, item, generation[0])
-
-        def submit_runs(name: str) -> None:
-            for spec in by_scenario[name]:
-                submit("run", spec)
+        def submit(spec: RunSpec) -> None:
+            fp = spec.scenario.fingerprint
+            spec = dataclasses.replace(spec, known_bounds=tuple(known.get(fp, {}).items()))
+            tries[spec.key] += 1
+            key = f"run-{spec.scenario.name}-{spec.controller}-s{spec.seed}-{tries[spec.key]}"
+            try:
+                future = engine.submit(run_one, spec, key=key)
+            except Exception as exc:  # noqa: BLE001 - a pool broken by a dead worker refuses new work
+                if not engine.is_lost(exc):
+                    raise
+                engine.restart()
+                generation[0] += 1
+                future = engine.submit(run_one, spec, key=key)
+            pending[future] = (spec, generation[0])
 
         try:
-            for sc in need_bound:
-                submit("bound", sc)
-            for name in by_scenario:
-                if not scenarios[name].has_patch or store.bound((name, scenarios[name].ref.fingerprint)) is not None:
-                    submit_runs(name)
-            while pending:
+            while queue or pending:
+                while queue and len(pending) < in_flight:
+                    submit(queue.pop())
                 done, _ = engine.wait(list(pending))
-                lost: list[tuple[str, Any]] = []
+                lost: list[RunSpec] = []
                 restart = False
                 for future in done:
-                    kind, item, gen = pending.pop(future)
+                    spec, gen = pending.pop(future)
                     exc = _exception(future)
                     if exc is not None and engine.is_lost(exc):
-                        lost.append((kind, item))
+                        lost.append(spec)
                         restart = restart or gen == generation[0]
                         continue
-                    if exc is not None:  # the task functions catch everything: this is a bug in planmpc
+                    if exc is not None:  # the task function catches everything: this is a bug in planmpc
                         raise exc
-                    if kind == "bound":
-                        outcome: BoundOutcome = future.result()
-                        store.add_bound(bound_record(outcome))
-                        bounds += 1
-                        task_s += outcome.wall_s
-                        bar.step(f"bound {outcome.scenario[0]}")
-                        submit_runs(outcome.scenario[0])
-                    else:
-                        run: RunOutcome = future.result()
-                        sc = scenarios[run.spec.scenario.name]
-                        bound = store.bound((sc.name, sc.ref.fingerprint)) if sc.has_patch else NO_PATCH
-                        store.add_run(run_record(run, sc, bound or NO_PATCH), run.track)
-                        ran += 1
-                        task_s += run.wall_s
-                        bar.step(f"{run.spec.scenario.name} {run.spec.controller}")
+                    run: RunOutcome = future.result()
+                    sc = scenarios[run.spec.scenario.name]
+                    if run.entry_key is not None and run.bound is not None and run.bound_s > 0:
+                        table = known.setdefault(sc.ref.fingerprint, {})
+                        if run.entry_key not in table:
+                            table[run.entry_key] = run.bound
+                            store.add_bound(bound_line(sc, run.entry_key, run.bound))
+                            solved += 1
+                    store.add_run(run_record(run, sc), run.track)
+                    ran += 1
+                    task_s += run.wall_s
+                    bar.step(f"{run.spec.scenario.name} {run.spec.controller}")
                 if restart:
                     engine.restart()
                     generation[0] += 1
-                for kind, item in lost:
-                    if tries[task_id(kind, item)] < MAX_TRIES:
-                        submit(kind, item)
+                for spec in lost:
+                    if tries[spec.key] < MAX_TRIES:
+                        queue.append(spec)
                     else:
-                        missing += 1 if kind == "run" else len(by_scenario[item.name])
-                        bar.step("gave up on a task whose workers kept dying")
+                        missing += 1
+                        bar.step("gave up on a run whose workers kept dying")
         finally:
             bar.close()
             if own:
                 engine.close()
         wall = time.perf_counter() - t_start
-        return _outcome(store, request, runs, skipped, ran, missing, bounds, wall, task_s, engine.workers, engine.description)
+        return _outcome(store, request, runs, skipped, ran, missing, solved, wall, task_s, engine.workers, engine.description)
 
 
 def _exception(future: Any) -> BaseException | None:

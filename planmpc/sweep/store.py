@@ -4,8 +4,9 @@ Layout of ``DIR``:
 
 - ``results.jsonl``: one JSON object per finished run, appended as it
   finishes (the format of docs/cli.md);
-- ``bounds.jsonl``: one JSON object per scenario whose bound was computed
-  (a cache, so that a resumed sweep does not solve them again);
+- ``bounds.jsonl``: one JSON object per solved bound (a scenario and the
+  entry state it was solved from; a cache, so that a resumed sweep does not
+  solve it again);
 - ``tracks/<scenario>/<controller>-s<seed>.npy``: the run's decimated track
   (for the figures), written before the run's line;
 - ``.lock``: held (``flock``) while a sweep writes, so two sweeps never write
@@ -35,7 +36,6 @@ from ..errors import InputError
 RESULTS, BOUNDS, TRACKS, LOCK = "results.jsonl", "bounds.jsonl", "tracks", ".lock"
 
 RunKey = tuple[str, str, str, int]
-ScenarioKey = tuple[str, str]
 
 
 def run_key(record: dict[str, Any]) -> RunKey:
@@ -109,9 +109,13 @@ class SweepStore:
     """
 
     def __init__(self, directory: str | Path) -> None:
-        from ..files import check_output_dir
-
-        self.directory = check_output_dir(directory)
+        self.directory = Path(directory)
+        if self.directory.exists() and not self.directory.is_dir():
+            raise InputError("cannot write: not a directory", file=self.directory)
+        try:
+            self.directory.mkdir(parents=True, exist_ok=True)
+        except OSError as exc:
+            raise InputError(f"cannot create the directory: {exc.strerror}", file=self.directory) from None
         self._lock = os.open(self.directory / LOCK, os.O_WRONLY | os.O_CREAT, 0o644)
         try:
             fcntl.flock(self._lock, fcntl.LOCK_EX | fcntl.LOCK_NB)
@@ -123,8 +127,8 @@ class SweepStore:
         self._runs: dict[RunKey, dict[str, Any]] = {}
         for record in self.results.records:
             self._runs.setdefault(run_key(record), record)
-        self._bounds: dict[ScenarioKey, dict[str, Any]] = {
-            (b["problem"], b["fingerprint"]): b for b in self.bounds.records
+        self._bounds: set[tuple[str, tuple[float, ...]]] = {
+            (b["fingerprint"], tuple(b["entry_key"])) for b in self.bounds.records
         }
 
     def __enter__(self) -> "SweepStore":
@@ -184,13 +188,9 @@ class SweepStore:
             return None
 
     # -- bounds ------------------------------------------------------------
-    def bound(self, key: ScenarioKey) -> dict[str, Any] | None:
-        """A scenario's cached bound line, or None."""
-        return self._bounds.get(key)
-
     def add_bound(self, record: dict[str, Any]) -> None:
-        """Cache a scenario's bound."""
-        key = (record["problem"], record["fingerprint"])
+        """Cache a solved bound (keyed by scenario fingerprint and entry state)."""
+        key = (record["fingerprint"], tuple(record["entry_key"]))
         if key not in self._bounds:
             self.bounds.append(record)
-            self._bounds[key] = record
+            self._bounds.add(key)

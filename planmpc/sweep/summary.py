@@ -19,6 +19,8 @@ import numpy as np
 PERCENTILES = (("p50", 50.0), ("p90", 90.0), ("p99", 99.0))
 #: A controller "wins" a scenario when its max error is lower by more than this (m).
 WIN_MARGIN = 0.01
+#: A run below its own bound by more than this (m) beats it (a bug in the bound, reported).
+BOUND_TOLERANCE = 0.001
 
 
 def distribution(values: Sequence[float]) -> dict[str, float | None]:
@@ -85,18 +87,22 @@ def pair_wins(records: Sequence[dict[str, Any]], controllers: Sequence[str]) -> 
 
 
 def bound_summary(records: Iterable[dict[str, Any]]) -> dict[str, Any]:
-    """How many scenarios have a bound, its distribution, and failed bounds."""
-    per: dict[str, dict[str, Any]] = {}
-    for r in records:
-        per.setdefault(r["problem"], r)
-    values = [r["bound"] for r in per.values() if r.get("bound") is not None]
-    pm = [r["bound_pointmass"] for r in per.values() if r.get("bound_pointmass") is not None]
+    """The runs' bounds: how many have one, their distribution, failures, and runs that beat their bound.
+
+    A run that beats its own bound (max error below the bound by more than
+    :data:`BOUND_TOLERANCE`) would be a bug in the bound: they are counted, not hidden.
+    """
+    rows = [r for r in records if r.get("result") is not None]
+    with_bound = [r for r in rows if r.get("bound") is not None]
+    beaten = [r for r in with_bound if r["result"]["error"]["max"] < r["bound"] - BOUND_TOLERANCE]
     return {
-        "scenarios": len(per),
-        "with_bound": len(values),
-        "failed": sum(1 for r in per.values() if r.get("bound_status") == "failed"),
-        "bound": distribution(values),
-        "pointmass": distribution(pm),
+        "runs": len(rows),
+        "with_bound": len(with_bound),
+        "failed": sum(1 for r in rows if r.get("bound_status") == "failed"),
+        "beaten": len(beaten),
+        "beaten_runs": [f"{r['problem']} {r['controller']} s{r['seed']}" for r in beaten[:20]],
+        "bound": distribution([r["bound"] for r in with_bound]),
+        "pointmass": distribution([r["bound_pointmass"] for r in with_bound if r.get("bound_pointmass") is not None]),
     }
 
 
@@ -139,8 +145,10 @@ def summary_markdown(summary: dict[str, Any], command: str | None = None) -> str
         lines += [
             f"## {fam}",
             "",
-            f"{s['scenarios']} scenarios; {b['with_bound']} with a clairvoyant bound (median "
-            f"{_fmt(b['bound']['p50'])} m, max {_fmt(b['bound']['max'])} m){'; ' + str(b['failed']) + ' bounds failed' if b['failed'] else ''}.",
+            f"{s['scenarios']} scenarios; {b['with_bound']} of {b['runs']} runs with a clairvoyant bound from their own "
+            f"state at the patch (median {_fmt(b['bound']['p50'])} m, max {_fmt(b['bound']['max'])} m)"
+            f"{'; ' + str(b['failed']) + ' bounds failed' if b['failed'] else ''}; "
+            f"{b['beaten']} runs beat their bound by more than {1000 * BOUND_TOLERANCE:g} mm.",
             "",
             "| controller | runs | completed | max error p50 / p90 / p99 / max (m) | excess over bound p50 / p90 / max (m) "
             "| RMS p50 / p90 (m) | final p50 / p90 (m) | MPC median / p95 ms | failures | fallbacks |",

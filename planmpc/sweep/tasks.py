@@ -1,18 +1,33 @@
-"""The units of work of a sweep, run by the workers: one closed-loop run, or one scenario's bound.
+"""The unit of work of a sweep, run by the workers: one closed-loop run and its clairvoyant bound.
 
-Each task takes a frozen spec that carries the scenario as problem-file data
+A task takes a frozen spec that carries the scenario as problem-file data
 (the TOML content as a dict), so a worker needs nothing but planmpc: no family
 file, no shared file system. Tasks are pure functions of their spec (sensor
 noise is seeded, the solvers start from the spec's data, never from a previous
 task's solution), which is what makes a sweep's results the same on a process
 pool, a local Dask cluster or a remote one.
+
+The bound of a run
+------------------
+The clairvoyant bound (:mod:`planmpc.clairvoyant`) is computed from the
+run's *own* state where its wheels first touch a patch
+(:func:`~planmpc.clairvoyant.entry.entry_from_run`): the least largest
+distance from the path that any controller arriving there in that state, and
+learning the whole floor at that instant, could keep. Started from the
+nominal plan's state instead, it is beaten by real runs (the NMPC meets a
+patch behind a sharp junction slower than a plan that steps its yaw rate
+there), which would make it no bound. Controllers that behave alike until the
+patch (``nmpc``, ``combined`` and ``perfect-detection`` learn nothing before
+it) reach it in the same state, so the runner hands each task the bounds
+already known for its scenario (:attr:`RunSpec.known_bounds`), keyed by the
+entry state rounded to :data:`ENTRY_DECIMALS`, and a bound is solved once.
 """
 
 from __future__ import annotations
 
 import math
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
@@ -20,6 +35,8 @@ import numpy as np
 
 #: Track samples kept per run for the figures: one every this many control periods.
 TRACK_DECIMATION = 5
+#: Entry states equal to this many decimals (SI units) share a bound.
+ENTRY_DECIMALS = 4
 
 
 @dataclass(frozen=True)
@@ -48,14 +65,27 @@ class ScenarioRef:
         return parse_problem(self.data, Path(f"{self.name}.toml"))
 
 
+#: An entry state, rounded: (speed, yaw rate, offset, heading error, lateral velocity).
+EntryKey = tuple[float, float, float, float, float]
+
+
 @dataclass(frozen=True)
 class RunSpec:
-    """One closed-loop run: a scenario, a controller and a sensor-noise seed."""
+    """One closed-loop run: a scenario, a controller and a sensor-noise seed.
+
+    Attributes
+    ----------
+    scenario, controller, seed, nmpc_mode : what runs
+    bounds : compute the run's clairvoyant bound (when the scenario has a patch and the run reaches it)
+    known_bounds : bounds already solved for this scenario, by entry state
+    """
 
     scenario: ScenarioRef
     controller: str
     seed: int
     nmpc_mode: str = "rti"
+    bounds: bool = True
+    known_bounds: tuple[tuple[EntryKey, dict[str, Any]], ...] = field(default=(), compare=False)
 
     @property
     def key(self) -> tuple[str, str, str, int]:
@@ -72,8 +102,11 @@ class RunOutcome:
     spec : what ran
     result : the ``simulate --json`` object, None when the run raised
     error : the exception's one-line description, None when it did not
-    wall_s : the task's wall time (s), set-up included
+    wall_s : the task's wall time (s), the bound's included
     track : decimated (x, y) of the reference point (m), shape (K, 2), float32; None on error
+    bound : the run's bound (see :func:`bound_record`); None when there is none to compute
+    entry_key : the rounded entry state the bound belongs to
+    bound_s : wall time spent on the bound in this task (s; 0 when it was known)
     """
 
     spec: RunSpec
@@ -81,31 +114,47 @@ class RunOutcome:
     error: str | None
     wall_s: float
     track: np.ndarray | None
+    bound: dict[str, Any] | None = None
+    entry_key: EntryKey | None = None
+    bound_s: float = 0.0
 
 
-@dataclass(frozen=True)
-class BoundOutcome:
-    """A scenario's clairvoyant bounds.
+def entry_key(entry: Any) -> EntryKey:
+    """The rounded entry state (speed, yaw rate, offset, heading error, lateral velocity)."""
+    values = (entry.speed, entry.yaw_rate, entry.offset, entry.heading_error, entry.lateral_velocity)
+    return tuple(round(float(v), ENTRY_DECIMALS) for v in values)  # type: ignore[return-value]
 
-    Attributes
-    ----------
-    scenario : the scenario's name and fingerprint
-    bound : the robot bound (m), None when there is no patch or the solve failed
-    pointmass : the point-mass bound (m), None likewise
-    status, message : the robot bound's status and message
-    wall_s : the task's wall time (s)
-    """
 
-    scenario: tuple[str, str]
-    bound: float | None
-    pointmass: float | None
-    status: str
-    message: str
-    wall_s: float
+def _finite(value: float | None) -> float | None:
+    return value if value is not None and math.isfinite(value) else None
+
+
+def bound_record(problem: Any, entry: Any) -> dict[str, Any]:
+    """The robot bound (free sliding) and the point-mass bound from ``entry``: value (m), status, message."""
+    from ..clairvoyant import clairvoyant_bound, pointmass_bound
+
+    try:
+        robot = clairvoyant_bound(problem, entry=entry)
+        point = pointmass_bound(problem, entry=entry)
+    except Exception as exc:  # noqa: BLE001 - a bound that raises is recorded as failed
+        return {"bound": None, "pointmass": None, "status": "failed", "message": f"{type(exc).__name__}: {exc}".replace("\n", " ")}
+    return {
+        "bound": _finite(robot.value),
+        "pointmass": _finite(point.value),
+        "status": getattr(robot.status, "value", str(robot.status)),
+        "message": robot.message,
+        "entry": {
+            "speed": entry.speed,
+            "yaw_rate": entry.yaw_rate,
+            "offset": entry.offset,
+            "heading_error": entry.heading_error,
+            "lateral_velocity": entry.lateral_velocity,
+        },
+    }
 
 
 def run_one(spec: RunSpec) -> RunOutcome:
-    """Simulate one run. Exceptions are caught and returned: a run that raises is a finding, not a crash."""
+    """Simulate one run and bound it. Exceptions are caught and returned: a run that raises is a finding, not a crash."""
     from ..sim.simulator import simulate
 
     t0 = time.perf_counter()
@@ -115,22 +164,18 @@ def run_one(spec: RunSpec) -> RunOutcome:
     except Exception as exc:  # noqa: BLE001 - recorded in the results as this run's error
         return RunOutcome(spec, None, f"{type(exc).__name__}: {exc}".replace("\n", " "), time.perf_counter() - t0, None)
     xy = np.column_stack([sim.log["x"], sim.log["y"]])[::TRACK_DECIMATION].astype(np.float32)
-    return RunOutcome(spec, sim.as_dict(), None, time.perf_counter() - t0, xy)
+    bound, key, bound_s = None, None, 0.0
+    if spec.bounds and problem.surface.patches:
+        from ..clairvoyant.entry import entry_from_run
 
-
-def bound_one(scenario: ScenarioRef) -> BoundOutcome:
-    """The clairvoyant robot bound and the point-mass bound of one scenario."""
-    t0 = time.perf_counter()
-    key = (scenario.name, scenario.fingerprint)
-    try:
-        from ..clairvoyant import clairvoyant_bound, pointmass_bound
-
-        problem = scenario.problem()
-        robot = clairvoyant_bound(problem)
-        point = pointmass_bound(problem)
-    except Exception as exc:  # noqa: BLE001 - a bound that raises is recorded as failed
-        return BoundOutcome(key, None, None, "failed", f"{type(exc).__name__}: {exc}".replace("\n", " "), time.perf_counter() - t0)
-    value = robot.value if robot.value is not None and math.isfinite(robot.value) else None
-    pm = point.value if point.value is not None and math.isfinite(point.value) else None
-    status = getattr(robot.status, "value", str(robot.status))
-    return BoundOutcome(key, value, pm, status, robot.message, time.perf_counter() - t0)
+        entry = entry_from_run(problem, sim.log)
+        if entry is None:
+            bound = {"bound": None, "pointmass": None, "status": "not_reached", "message": "the run never reached a patch"}
+        else:
+            key = entry_key(entry)
+            bound = dict(spec.known_bounds).get(key)
+            if bound is None:
+                t1 = time.perf_counter()
+                bound = bound_record(problem, entry)
+                bound_s = time.perf_counter() - t1
+    return RunOutcome(spec, sim.as_dict(), None, time.perf_counter() - t0, xy, bound, key, bound_s)
