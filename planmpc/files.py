@@ -93,6 +93,24 @@ def write_text_atomic(file: str | Path, text: str) -> Path:
     return Path(file)
 
 
+def ensure_directory(directory: str | Path) -> Path:
+    """``directory``, created with its parents if missing, or an :class:`InputError` when it cannot be.
+
+    For outputs that grow file by file (a sweep's results, emitted scenarios), unlike
+    :func:`staged_directory`'s, which replace a directory whole.
+    """
+    directory = Path(directory)
+    if directory.exists() and not directory.is_dir():
+        raise InputError("cannot write: not a directory", file=directory)
+    try:
+        directory.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise InputError(f"cannot create the directory: {exc.strerror}", file=directory) from None
+    if not os.access(directory, os.W_OK):
+        raise InputError("cannot write: the directory is not writable", file=directory)
+    return directory
+
+
 def check_output_dir(directory: str | Path, own_files: Iterable[str] = ()) -> Path:
     """Fail as bad input unless ``directory`` can be (re)written by :func:`staged_directory`.
 

@@ -51,10 +51,22 @@ CASES: dict[str, list[list[str]]] = {
     "simulate --csv": [["simulate", "paper-fig4", "--controller", name] for name in ("low", "fixed", "nmpc", "combined")],
     "experiment --json": [["experiment", "{fig4_patch}", "--out", "{tmp}/exp"]],
     "bench --json": [["bench", "--quick", "--only", "planning"]],
+    "bound --json": [["bound", "{fig4_ice}"]],
+    "sweep --json": [["sweep", "paper-fig4", "--controllers", "low,nmpc", "--out", "{tmp}/sweep", "--no-figures"]],
+    # Not a --json or --csv section: checked against the lines a sweep writes in tests/test_sweep_cli.py.
+    "sweep results.jsonl": [],
 }
 
 #: Objects keyed by names: the key under which they sit -> the placeholder docs/cli.md writes for their keys.
-PLACEHOLDERS = {"methods": "<method>", "violations": "<constraint>", "controllers": "<controller>"}
+PLACEHOLDERS = {
+    "methods": "<method>",
+    "violations": "<constraint>",
+    "controllers": "<controller>",
+    "families": "<family>",
+    "capacity": "<mu>",
+}
+#: Sections whose top-level objects are keyed by names: the key -> its placeholder.
+ROOT_PLACEHOLDERS = {"bound --json": {"robot": "<bound>", "pointmass": "<bound>"}}
 #: (section, documented key) -> the section whose object is embedded there.
 EMBEDS = {("experiment --json", "controllers.<controller>"): "simulate --json"}
 
@@ -69,14 +81,23 @@ def documented(section: str) -> list[str]:
     return names
 
 
+#: (section, documented key suffix) -> the keys of the object it names (a distribution: docs/cli.md says so once).
+DISTRIBUTIONS = {
+    "sweep --json": (".max_error", ".excess", ".rms_error", ".final_error", ".bounds.bound", ".bounds.pointmass"),
+}
+DISTRIBUTION_KEYS = ("p50", "p90", "p99", "max")
+
+
 def documented_expanded(section: str) -> set[str]:
-    """:func:`documented`, with embedded objects replaced by the embedded section's names."""
+    """:func:`documented`, with embedded objects replaced by the embedded section's names, distributions by theirs."""
     out = set()
     for name in documented(section):
         out.add(name)
         embedded = EMBEDS.get((section, name))
         if embedded:
             out |= {f"{name}.{k}" for k in documented(embedded)}
+        if name.endswith(DISTRIBUTIONS.get(section, ())):
+            out |= {f"{name}.{k}" for k in DISTRIBUTION_KEYS}
     return out
 
 
@@ -100,7 +121,9 @@ def _argv(argv: list[str], tmp_path: Path) -> list[str]:
     robot.write_text(ROBOT_WITH_BODY.format(body=BODY))
     patched = tmp_path / "fig4-patch.toml"  # paper-fig4 with a wet patch on its arc: the experiment judges it
     patched.write_text((PROBLEMS_DIR / "paper-fig4.toml").read_text() + "\n[surface]\nmu = 0.8\n[[surface.patches]]\ns = [5.2, 6.0]\nmu = 0.3\n")
-    return [a.format(tmp=tmp_path, robot_with_body=robot, fig4_patch=patched) for a in argv]
+    ice = tmp_path / "fig4-ice.toml"  # ice across its arc: a bound that is not zero
+    ice.write_text((PROBLEMS_DIR / "paper-fig4.toml").read_text() + "\n[surface]\nmu = 0.8\n[[surface.patches]]\ns = [4.0, 5.0]\nmu = 0.15\n")
+    return [a.format(tmp=tmp_path, robot_with_body=robot, fig4_patch=patched, fig4_ice=ice) for a in argv]
 
 
 def written(section: str, argv: list[str], tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> set[str]:
@@ -111,7 +134,9 @@ def written(section: str, argv: list[str], tmp_path: Path, capsys: pytest.Captur
         code = main([*args, "--json", "-q"])
         out = capsys.readouterr()
         assert code == 0, out.err
-        return key_paths(json.loads(out.out))
+        obj = json.loads(out.out)
+        renames = ROOT_PLACEHOLDERS.get(section, {})
+        return {".".join([renames.get(p.split(".")[0], p.split(".")[0]), *p.split(".")[1:]]) for p in key_paths(obj)}
     file = tmp_path / "out.csv"
     code = main([*args, "--csv", str(file), "-q"])
     assert code == 0, capsys.readouterr().err
@@ -122,7 +147,7 @@ def written(section: str, argv: list[str], tmp_path: Path, capsys: pytest.Captur
     return set(header)
 
 
-@pytest.mark.parametrize("section", sorted(CASES))
+@pytest.mark.parametrize("section", sorted(k for k, v in CASES.items() if v))
 def test_documented_names_are_the_names_written(section, tmp_path, capsys):
     doc = documented_expanded(section)
     union: set[str] = set()

@@ -105,3 +105,21 @@ def test_bad_input_is_one_line_and_exit_2(argv, fragment, capsys, tmp_path):
     assert main([*argv, "--out", str(tmp_path / "o")]) == 2
     err = capsys.readouterr().err.strip()
     assert fragment in err and len(err.splitlines()) == 1
+
+
+def test_the_results_lines_have_exactly_the_documented_keys(small_sweep):
+    from tests.test_cli_contract import documented, key_paths
+
+    doc = set(documented("sweep results.jsonl"))
+    simulate = set(documented("simulate --json"))
+    written: set[str] = set()
+    for r in _lines(small_sweep[0]):
+        for path in key_paths(r):
+            top = path.split(".")[0]
+            if top == "scenario" and path != "scenario":
+                continue  # the family's parameters: docs/families.md
+            if top == "result" and path != "result":
+                assert path.removeprefix("result.") in simulate, path
+                continue
+            written.add(path)
+    assert written == doc

@@ -67,10 +67,10 @@ def cmd_sweep(args: argparse.Namespace) -> int:
 
 def _emit(args: argparse.Namespace, picked: tuple[int, int] | None) -> int:
     from ..errors import InputError
-    from ..files import check_output_dir
+    from ..files import ensure_directory
     from ..scenarios import bundled_families, emit, load_family
 
-    directory = check_output_dir(args.emit)
+    directory = ensure_directory(args.emit)
     written = []
     for name in args.source:
         from pathlib import Path

@@ -16,7 +16,7 @@ import tempfile
 from pathlib import Path
 from typing import Iterable
 
-from ..files import check_output_dir
+from ..files import ensure_directory
 from ..toml_write import dumps
 from .family import Family
 from .scenario import Scenario
@@ -37,7 +37,7 @@ def scenario_text(scenario: Scenario) -> str:
 
 def write_scenario(scenario: Scenario, directory: str | Path) -> Path:
     """Write ``scenario`` to ``<directory>/<name>.toml`` atomically; the file written."""
-    directory = check_output_dir(directory)
+    directory = ensure_directory(directory)
     target = directory / f"{scenario.name}.toml"
     fd, tmp = tempfile.mkstemp(prefix=f".{scenario.name}.", suffix=".tmp", dir=directory)
     try:
@@ -59,6 +59,6 @@ def emit(family: Family, indices: Iterable[int] | None, directory: str | Path) -
     list of Path
         The files written, in the order of ``indices``.
     """
-    check_output_dir(directory)
+    ensure_directory(directory)
     chosen = range(family.count) if indices is None else indices
     return [write_scenario(family.scenario(i), directory) for i in chosen]

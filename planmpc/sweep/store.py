@@ -109,13 +109,9 @@ class SweepStore:
     """
 
     def __init__(self, directory: str | Path) -> None:
-        self.directory = Path(directory)
-        if self.directory.exists() and not self.directory.is_dir():
-            raise InputError("cannot write: not a directory", file=self.directory)
-        try:
-            self.directory.mkdir(parents=True, exist_ok=True)
-        except OSError as exc:
-            raise InputError(f"cannot create the directory: {exc.strerror}", file=self.directory) from None
+        from ..files import ensure_directory
+
+        self.directory = ensure_directory(directory)
         self._lock = os.open(self.directory / LOCK, os.O_WRONLY | os.O_CREAT, 0o644)
         try:
             fcntl.flock(self._lock, fcntl.LOCK_EX | fcntl.LOCK_NB)
