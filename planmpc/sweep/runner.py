@@ -147,6 +147,7 @@ def run_record(outcome: RunOutcome, scenario: SweepScenario) -> dict[str, Any]:
         "bound": b,
         "bound_pointmass": bound.get("pointmass"),
         "bound_status": bound.get("status"),
+        "bound_model": bound.get("model"),
         "bound_entry": bound.get("entry"),
         "excess": excess,
         "result": result,

@@ -9,8 +9,9 @@ pool, a local Dask cluster or a remote one.
 
 The bound of a run
 ------------------
-The clairvoyant bound (:mod:`planmpc.clairvoyant`) is computed from the
-run's *own* state where its wheels first touch a patch
+The clairvoyant bound (:mod:`planmpc.clairvoyant`, see :func:`bound_record`
+for the model) is computed from the run's *own* state where its wheels first
+touch a patch
 (:func:`~planmpc.clairvoyant.entry.entry_from_run`): the least largest
 distance from the path that any controller arriving there in that state, and
 learning the whole floor at that instant, could keep. Started from the
@@ -130,11 +131,23 @@ def _finite(value: float | None) -> float | None:
 
 
 def bound_record(problem: Any, entry: Any) -> dict[str, Any]:
-    """The robot bound (free sliding) and the point-mass bound from ``entry``: value (m), status, message."""
+    """The run's bounds from ``entry``: the robot's and the point mass's, value (m), status, message, model.
+
+    The robot bound is the planners' quasi-static model without sideslip (``sideslip="none"``), the
+    tightest of :mod:`planmpc.clairvoyant`'s robot models and the one the issue defines; where no
+    motion of that model starts from the run's state (it already needs more than the floor gives, so
+    the robot must slide), the free-sliding relaxation (``"free"``), which always has one. ``model``
+    says which.
+    """
     from ..clairvoyant import clairvoyant_bound, pointmass_bound
+    from ..clairvoyant.window import BoundOptions
 
     try:
-        robot = clairvoyant_bound(problem, entry=entry)
+        model = "none"
+        robot = clairvoyant_bound(problem, entry=entry, options=BoundOptions(sideslip="none"))
+        if robot.value is None:
+            model = "free"
+            robot = clairvoyant_bound(problem, entry=entry, options=BoundOptions(sideslip="free"))
         point = pointmass_bound(problem, entry=entry)
     except Exception as exc:  # noqa: BLE001 - a bound that raises is recorded as failed
         return {"bound": None, "pointmass": None, "status": "failed", "message": f"{type(exc).__name__}: {exc}".replace("\n", " ")}
@@ -143,6 +156,7 @@ def bound_record(problem: Any, entry: Any) -> dict[str, Any]:
         "pointmass": _finite(point.value),
         "status": getattr(robot.status, "value", str(robot.status)),
         "message": robot.message,
+        "model": model,
         "entry": {
             "speed": entry.speed,
             "yaw_rate": entry.yaw_rate,
