@@ -176,7 +176,7 @@ def clairvoyant_bound(
         return win
     if entry is not None:
         win = dataclasses.replace(win, entry_speed=entry.speed)
-    raw = solve_robot(problem.robot, problem.limits.a_max, win, options, entry=entry)
+    raw = solve_robot(problem.robot, problem.limits, win, options, entry=entry)
     X = raw["X"]
     s_dot = (X[2] * np.cos(X[1]) - X[3] * np.sin(X[1])) / (1.0 - np.concatenate([win.kappa, win.kappa[-1:]]) * X[0])
     return _finish(

@@ -24,8 +24,9 @@ with the sliding axle: load transfer, the castor without side force and with
 its rolling resistance), each motor's current and voltage at the wheels'
 rolling speeds (:mod:`planmpc.actuation`'s model, Coulomb friction through
 ``tanh``), ``ds/dt >= v_min`` and ``1 - kappa e >= 0.1``; ``|du/dt| <= a_max``.
-Not ``v_max``, ``omega_max`` or ``alpha_max``: they are the planners' limits,
-not physics. At the nodes the yaw rate may step (:attr:`.window.Window.steps`):
+Not ``v_max``, ``omega_max`` or ``alpha_max`` by default: they are the
+planners' limits, not physics (``motion_limits`` adds them, and removes the
+yaw-rate steps at junctions: the bound of controllers that keep their limits). At the nodes the yaw rate may step (:attr:`.window.Window.steps`):
 by ``lambda u (kappa_after - kappa_before)``, lambda in [0, 1], at node 0
 over the range the lead-in allows and, with ``yaw_steps``, at every section
 junction by at most the path's own step (the planners' model has these
@@ -78,6 +79,7 @@ import casadi as ca
 import numpy as np
 
 from ..actuation import motor_current, motor_voltage, wheel_torque
+from ..problem import Limits
 from ..quasistatic import GRAVITY, body_contact_forces
 from ..robot import Robot
 from .nlp import ProgramCache, rk4, ipopt_solver, solve
@@ -252,7 +254,7 @@ def _split_guess(win: Window, X: np.ndarray, lam: np.ndarray, C: np.ndarray) -> 
 
 def solve_robot(
     robot: Robot,
-    limits_a_max: float,
+    limits: Limits,
     win: Window,
     options: BoundOptions,
     guess: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None,
@@ -293,7 +295,12 @@ def solve_robot(
         ub_lam[0] = 0.0
     lbC = np.tile(CONTROL_LO[:, None], (1, n))
     ubC = np.tile(CONTROL_HI[:, None], (1, n))
-    lbC[0], ubC[0] = -limits_a_max, limits_a_max
+    lbC[0], ubC[0] = -limits.a_max, limits.a_max
+    if options.motion_limits:
+        lbC[2], ubC[2] = -limits.alpha_max, limits.alpha_max
+        lbX[4, 1:], ubX[4, 1:] = -limits.omega_max, limits.omega_max
+        ubX[2, 1:] = np.minimum(ubX[2, 1:], limits.v_max)
+        ub_lam[1:] = 0.0  # no yaw-rate steps at junctions
     if options.sideslip == "none":
         lbX[3] = ubX[3] = 0.0
         lbC[1] = ubC[1] = 0.0

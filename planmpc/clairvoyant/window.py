@@ -70,6 +70,9 @@ class BoundOptions:
         the bound is the largest (valid only for controllers that are back on the plan at each group)
     lead_in : the yaw rate at s0 may be the plan's at any point of the last ``lead_in`` metres before s0 or
         just after it (m): the controllers round the plan's yaw-rate steps at junctions into ramps
+    motion_limits : also keep the problem's motion limits (robot bound: ``|dr/dt| <= alpha_max``,
+        ``|r| <= omega_max``, ``u <= v_max``, and no yaw-rate steps at junctions): the least error of any
+        controller that keeps the limits it is given, as the planners and the NMPC do (False: physics only)
     regularisation : weight (m) of the controls' mean square (in units of g) added to the objective;
         it moves the optimum by at most its own value at the optimum
     tol : ipopt's tolerance
@@ -86,6 +89,7 @@ class BoundOptions:
     sideslip: SideslipModel = "free"
     lead_in: float = 0.5
     windows: WindowMode = "first"
+    motion_limits: bool = False
     regularisation: float = 1e-6
     tol: float = 1e-8
     max_iter: int = 500

@@ -47,6 +47,7 @@ def cmd_sweep(args: argparse.Namespace) -> int:
     from ..sweep.runner import SweepRequest, efficiency_line, run_sweep
 
     request = SweepRequest(tuple(sources), controllers, seeds, args.nmpc_mode)
+    _interrupt_on_sigterm()
     outcome = run_sweep(request, args.out, workers=args.workers, scheduler=args.scheduler, progress=True)
     print(f"[sweep] {efficiency_line(outcome)}", file=sys.stderr, flush=True)
     command = "planmpc " + " ".join(shlex.quote(a) for a in sys.argv[1:]) if sys.argv[1:2] == ["sweep"] else None
@@ -63,6 +64,19 @@ def cmd_sweep(args: argparse.Namespace) -> int:
               "command again to resume", file=sys.stderr)
         return 1
     return 0
+
+
+def _interrupt_on_sigterm() -> None:
+    """Let SIGTERM stop a sweep as Ctrl-C does (the workers are stopped, every finished run is on disk)."""
+    import signal
+
+    def handler(signum: int, frame: object) -> None:
+        raise KeyboardInterrupt
+
+    try:
+        signal.signal(signal.SIGTERM, handler)
+    except ValueError:  # not the main thread (the command called from a thread): leave it
+        pass
 
 
 def _emit(args: argparse.Namespace, picked: tuple[int, int] | None) -> int:

@@ -134,7 +134,8 @@ def bound_record(problem: Any, entry: Any) -> dict[str, Any]:
     """The run's bounds from ``entry``: the robot's and the point mass's, value (m), status, message, model.
 
     The robot bound is the planners' quasi-static model without sideslip (``sideslip="none"``), the
-    tightest of :mod:`planmpc.clairvoyant`'s robot models and the one the issue defines; where no
+    tightest of :mod:`planmpc.clairvoyant`'s robot models, keeping the problem's motion limits as the
+    controllers do (``motion_limits``: yaw acceleration and rate, speed; no yaw-rate steps); where no
     motion of that model starts from the run's state (it already needs more than the floor gives, so
     the robot must slide), the free-sliding relaxation (``"free"``), which always has one. ``model``
     says which.
@@ -144,10 +145,10 @@ def bound_record(problem: Any, entry: Any) -> dict[str, Any]:
 
     try:
         model = "none"
-        robot = clairvoyant_bound(problem, entry=entry, options=BoundOptions(sideslip="none"))
+        robot = clairvoyant_bound(problem, entry=entry, options=BoundOptions(sideslip="none", motion_limits=True))
         if robot.value is None:
             model = "free"
-            robot = clairvoyant_bound(problem, entry=entry, options=BoundOptions(sideslip="free"))
+            robot = clairvoyant_bound(problem, entry=entry, options=BoundOptions(sideslip="free", motion_limits=True))
         point = pointmass_bound(problem, entry=entry)
     except Exception as exc:  # noqa: BLE001 - a bound that raises is recorded as failed
         return {"bound": None, "pointmass": None, "status": "failed", "message": f"{type(exc).__name__}: {exc}".replace("\n", " ")}
