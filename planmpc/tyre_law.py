@@ -80,8 +80,8 @@ def slip_for_use(use: Any, mu: Any, slip_stiffness: Any) -> Any:
     return (1.0 - (1.0 - use) ** (1.0 / 3.0)) / theta(mu, slip_stiffness)
 
 
-def slip_for_force(fx: Any, fy: Any, n: Any, mu: float, slip_stiffness: float, use_cap: float) -> tuple[Any, Any]:
-    """Slip (-) that makes the tyre produce the force (fx, fy) (N) under load n (N), numpy.
+def slip_for_force(fx: Any, fy: Any, n: Any, mu: Any, slip_stiffness: float, use_cap: float) -> tuple[Any, Any]:
+    """Slip (-) that makes the tyre produce the force (fx, fy) (N) under load n (N), numpy (mu may be an array).
 
     The friction use is capped at ``use_cap`` < 1 (the inverse diverges at 1).
     """

@@ -79,7 +79,7 @@ def test_rti_tracks_like_the_converged_solver(fig4):
 def test_solution_respects_friction_and_limits(fig4):
     problem, traj, ocp = fig4
     lim = problem.limits
-    settings = dataclasses.replace(SETTINGS, ipopt_max_iter=500)
+    settings = dataclasses.replace(SETTINGS, ipopt_max_iter=500, belief_stage=0)  # the friction rows at the belief on every stage
     tracker = NmpcTracker(problem, traj, settings, SolveMode.CONVERGED, ocp=Ocp(problem.robot, lim, settings))
     props = problem.robot.mass_properties
     mu = 0.3

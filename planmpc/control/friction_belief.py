@@ -25,7 +25,16 @@ prior with distance: ``mu(s) = mu_0 - (mu_0 - mu_e) exp(-(s - s_e) / l)``,
 as a memoryless process with mean remaining length ``l``
 (:attr:`BeliefSettings.relaxation_length`): the chance that the floor ``d``
 ahead is still the patch is ``exp(-d / l)``. The belief's standard deviation
-is that mixture's (:meth:`FrictionBelief.std_at`). Nothing is kept for a fixed
+is that mixture's (:meth:`FrictionBelief.std_at`). ``l`` is 3 m by default:
+the floors' patches (puddles, polished or icy stretches of one to a few
+metres) are as likely to go on over the NMPC's look-ahead (1.5 s at up to
+2 m/s) as to end within it. The two ways of being wrong do not cost the same:
+a belief that ends a patch too soon sends the robot into the rest of it at
+speed, one that keeps it too long costs speed only, because where the belief
+is a guess (:meth:`FrictionBelief.guessing`: past the patch's last slip) the
+NMPC's first stages ask for the force that holds the path whatever the belief
+says (:attr:`.nmpc.settings.NmpcSettings.belief_stage`), and the grip that
+shows then ends the patch at once. Nothing is kept for a fixed
 distance, and slip on a straight does not make the dry curve after it ice:
 the belief comes back as the robot goes on without slipping, and at once when
 the tyres show grip.
@@ -80,6 +89,10 @@ class FrictionBeliefLike(Protocol):
         """The believed mu at arc lengths ``s`` (m), vectorised."""
         ...
 
+    def guessing(self, s: float) -> bool:
+        """Whether the belief at ``s`` (m) rests on no evidence of its own (a guess the robot may not bet the path on)."""
+        ...
+
     def surface(self) -> Surface:
         """The belief as a piecewise-constant floor for the planner."""
         ...
@@ -125,9 +138,12 @@ class BeliefSettings:
     model_error : relative error of a slip reading from the model (castor, load transfer, one wheel saturated)
     caution : the belief the controller plans with is the mean minus this many standard deviations (never
         below the patch's own mu): 0 plans with the mean
+    evidence_reach : distance (m) past a patch's last slip over which the belief still counts as evidence
+        (the detector's verdict lags the tyres by a few samples); beyond it the belief is a guess
+        (:meth:`FrictionBelief.guessing`)
     """
 
-    relaxation_length: float = 1.0
+    relaxation_length: float = 3.0
     behind: float = 0.3
     learn_below: float = 0.9
     settle_samples: int = 2
@@ -139,6 +155,7 @@ class BeliefSettings:
     mature_samples: int = 10
     model_error: float = 0.05
     caution: float = 0.0
+    evidence_reach: float = 0.3
 
 
 @dataclass
@@ -347,6 +364,18 @@ class FrictionBelief:
         gap = self.mu_prior - ev.mu
         return math.sqrt(p * ev.std**2 + p * (1.0 - p) * gap * gap)
 
+    def guessing(self, s: float) -> bool:
+        """Whether the belief at ``s`` (m) is the relaxation of a patch beyond its evidence.
+
+        True more than ``evidence_reach`` past the last slip of the governing patch (and before grip
+        ended it): the floor there was never seen, the belief is the memoryless guess of the module's
+        floor model. False on the prior, on a patch's evidence, and past its grip.
+        """
+        ev = self._governing(s)
+        if ev is None or (ev.s_grip is not None and s >= ev.s_grip):
+            return False
+        return s > ev.s_last + self.settings.evidence_reach
+
     def mu_along(self, s: ArrayLike) -> FloatArray:
         """The believed mu at arc lengths ``s`` (m), vectorised."""
         arr = np.asarray(s, dtype=float)
@@ -400,6 +429,10 @@ class NominalBelief:
         """The prior, vectorised."""
         return np.full(np.shape(s), self.mu_prior)
 
+    def guessing(self, s: float) -> bool:
+        """Never: the prior is what the robot was told."""
+        return False
+
     def surface(self) -> Surface:
         """The nominal floor."""
         return Surface(self.mu_prior)
@@ -450,6 +483,10 @@ class TouchOracleBelief:
         """Vectorised :meth:`mu_at`."""
         return self.surface().mu_at_s(s)
 
+    def guessing(self, s: float) -> bool:
+        """Never: what it holds is the truth."""
+        return False
+
 
 @dataclass
 class ClairvoyantBelief:
@@ -480,3 +517,7 @@ class ClairvoyantBelief:
     def mu_along(self, s: ArrayLike) -> FloatArray:
         """The true mu, vectorised."""
         return self.truth.mu_at_s(s)
+
+    def guessing(self, s: float) -> bool:
+        """Never: it knows the floor."""
+        return False

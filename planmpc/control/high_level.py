@@ -198,7 +198,7 @@ class HighLevelController:
             new = self._retime(s, max(est.u, 0.0))
             if new is not None:
                 self.tracker.set_plan(new)
-        self.tracker.update(t, est, belief.mu_along, props)
+        self.tracker.update(t, est, belief.mu_along, props, guessing=belief.guessing(s))
         half = 0.5 * self.period
         r_now = self.tracker.wheel_speeds(t - half)
         r_next = self.tracker.wheel_speeds(t + half)

@@ -153,22 +153,29 @@ def path_heading(s: Any, path: Any, js: Any, jdk: Any) -> Any:
     return h
 
 
-def sideslip_velocity(robot: Robot, v: Any, omega: Any, a: Any, alpha: Any, mu: Any, mp: Any) -> Any:
-    """Sideways velocity (m/s, + left) of the axle midpoint from the driven tyres' lateral slip.
+def sideslip_velocity(robot: Robot, v: Any, omega: Any, a: Any, alpha: Any, eta: Any, mu: Any, mp: Any) -> Any:
+    """Sideways velocity (m/s, + left) of the axle midpoint from the driven tyres' slip.
 
-    On the brush model (:mod:`planmpc.tyre_law`) the lateral slip at lateral
-    friction use ``q = |F_y| / (mu N_axle)`` is ``slip_for_use(q)``, and the
-    axle point slides outward at that slip times its speed. Negligible on a
-    grippy floor, a few centimetres per second near the limit on ice: enough
-    to carry the robot off the path if the prediction ignores it. ``q`` is
-    capped smoothly at :data:`SIDESLIP_USE_CAP`.
+    On the isotropic brush model (:mod:`planmpc.tyre_law`) a tyre's slip
+    vector points along its force, with the magnitude ``slip_for_use(q)`` of
+    its *combined* friction use ``q = |F| / (mu N)``; its lateral part,
+    ``slip_for_use(q) F_y / |F|``, is the contact's lateral slip, and the axle
+    (one rigid axle: both wheels slide sideways together) moves outward at the
+    wheels' mean lateral slip times its speed. So braking in a turn makes the
+    robot drift more, not only the turn itself: negligible on a grippy floor,
+    a few centimetres per second near the limit on ice, enough to carry the
+    robot off the path if the prediction ignores it. The lateral split is the
+    OCP's ``eta`` (right wheel's lateral force / (m g)); each ``q`` is capped
+    smoothly at :data:`SIDESLIP_USE_CAP` (the inverse diverges at 1).
     """
     f = body_contact_forces(robot, mp[0], (mp[1], mp[2], mp[3]), mp[4], v, omega, a, alpha, sqrt=ca.sqrt, maximum=ca.fmax)
-    n_axle = ca.fmax(f.n_r + f.n_l, 1.0)
-    fy_abs = ca.sqrt(f.fy**2 + 1e-6)
-    q = SIDESLIP_USE_CAP * ca.tanh(fy_abs / (mu * n_axle) / SIDESLIP_USE_CAP)
-    slip = tyre_law.slip_for_use(q, mu, robot.tyre.slip_stiffness)
-    return -slip * v * f.fy / fy_abs
+    fy_r = eta * mp[0] * GRAVITY
+    slips = []
+    for fx, fy, n in ((f.fx_r, fy_r, f.n_r), (f.fx_l, f.fy - fy_r, f.n_l)):
+        mag = ca.sqrt(fx * fx + fy * fy + 1e-6)
+        q = SIDESLIP_USE_CAP * ca.tanh(mag / (mu * ca.fmax(n, 1.0)) / SIDESLIP_USE_CAP)
+        slips.append(tyre_law.slip_for_use(q, mu, robot.tyre.slip_stiffness) * fy / mag)
+    return -0.5 * (slips[0] + slips[1]) * v
 
 
 class Ocp:
@@ -291,7 +298,7 @@ class Ocp:
 
         def f(st: Any) -> Any:
             chi = chi_at(st)
-            w = sideslip_velocity(robot, st[3], st[4], u[0], u[1], mu, mp) if sideslip else 0.0
+            w = sideslip_velocity(robot, st[3], st[4], u[0], u[1], u[2], mu, mp) if sideslip else 0.0
             c, sn = ca.cos(chi), ca.sin(chi)
             sdot = (st[3] * c - w * sn) / (1.0 - kappa_at(st) * st[1])
             return ca.vertcat(sdot, st[3] * sn + w * c, st[4], u[0], u[1])

@@ -116,6 +116,10 @@ class RtiSolver:
         self.qp = QpSolver(qp)
         self._lin = _Linearisation(ocp, upper=self.qp is QpSolver.OSQP, compile=compile)
         self._z: np.ndarray | None = None  # the last solution
+        per = ocp.nx + ocp.n_nonlinear  # rows per stage: dynamics, then friction (2), currents, voltages
+        self._judged = np.array([k * per + j for k in range(ocp.N) for j in range(ocp.nx + 2)])
+        self._ipopt: Any = None
+        self.converged_steps = 0  # steps solved to convergence because the linearisation was far off
         self._backend: _OsqpBackend | _ConicBackend = (
             _OsqpBackend(ocp, self._lin) if self.qp is QpSolver.OSQP else _ConicBackend(ocp, self._lin, self.qp)
         )
@@ -168,6 +172,18 @@ class RtiSolver:
                 ok = False
                 break
             z = z + step
+        if ok and settings.rti_converge_violation > 0:
+            self._lin(z, p)  # the violation at the solution, not at the last linearisation point
+        if ok and settings.rti_converge_violation > 0 and self._violation() > settings.rti_converge_violation:
+            # The linearisation is far from the truth (the belief dropped and the previous plan is far from
+            # feasible): a step taken from it would promise what the floor cannot give. Solve this one to
+            # convergence instead (rare: the RTI goes on from its solution at the next step).
+            sol = self._nlp().solve(p, x0, z)
+            self.converged_steps += 1
+            if sol.ok and sol.x is not None and sol.u is not None:
+                z = ocp.pack(sol.x, sol.u)
+                iterations += sol.iterations
+                message = f"converged ({sol.message})"
         solve_ms = 1e3 * (time.perf_counter() - t0)
         if not ok:
             return OcpSolution(SolveStatus.FAILED, None, None, None, solve_ms, iterations, message)
@@ -175,11 +191,19 @@ class RtiSolver:
         x, u, s = ocp.unpack(z)
         return OcpSolution(SolveStatus.OK, x, u, s, solve_ms, iterations, message)
 
+    def _nlp(self) -> Any:
+        """The converged solver of the same OCP, built on first use."""
+        if self._ipopt is None:
+            from .converged import IpoptSolver
+
+            self._ipopt = IpoptSolver(self.ocp)
+        return self._ipopt
+
     def _violation(self) -> float:
-        """The largest violation of the nonlinear constraints at the last linearisation point."""
-        g = self._lin.g
-        ocp = self.ocp
-        return float(max(np.max(g - ocp.ubg), np.max(ocp.lbg - g), 0.0))
+        """The largest violation of the friction rows (in friction use squared, less the slack) and of the
+        dynamics (m, rad, m/s) at the last linearisation point; the motor rows (amperes, volts) are not judged."""
+        g = self._lin.g[self._judged]
+        return float(max(np.max(g - self.ocp.ubg[self._judged]), np.max(self.ocp.lbg[self._judged] - g), 0.0))
 
 
 class _OsqpBackend:

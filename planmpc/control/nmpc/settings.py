@@ -41,11 +41,27 @@ class NmpcSettings:
     mu_margin : the friction circle uses mu_margin * mu (a safety factor on the belief)
     v_min : lowest speed the NMPC may plan (m/s; slightly negative lets it settle at the goal)
     sideslip : predict the tyres' sideslip near the friction limit (see :func:`.ocp.sideslip_velocity`)
+    belief_stage : the stages before it (0.3 s by default) keep the nominal floor's friction circle (or the
+        belief's where it is higher) on straights, and also on curves where the belief is a guess (past the
+        last slip of a learnt patch, :meth:`.friction_belief.FrictionBelief.guessing`). The robot cannot
+        change what the next few tenths of a second ask of the floor. On a straight they ask for
+        longitudinal force only, and where the floor gives less the tyres saturate at its true limit
+        whatever the plan says: braking for the nominal floor takes all the floor has, while a plan that
+        cut the force to the belief (which underestimates) brakes less than it could. On a curve braking
+        and cornering share the friction circle, and a split planned for more friction than the floor
+        has slides wide: there the belief's circle holds wherever it rests on evidence. The belief
+        shapes the rest of the horizon everywhere: the speed shed before what lies ahead. 0 applies the
+        belief everywhere
+    slip_compensation : give the low level the wheel speeds that include the longitudinal slip the planned
+        forces need (brush model at the belief), not the rolling ones
     rti_max_iterations : Gauss-Newton iterations per RTI step at most: more than one only while the new
         solution violates the nonlinear constraints by more than rti_violation (e.g. just after the
         friction belief dropped)
     rti_violation : violation (constraint units: m for the dynamics, friction use squared for the
         friction rows) below which one iteration is enough
+    rti_converge_violation : when the RTI's solution still violates the nonlinear constraints by more than
+        this, the step is solved to convergence by ipopt instead (0, the default: never; on the training
+        scenarios the converged steps, 30-170 ms each, made the closed loop no better)
     qp_solver : the QP solver of the real-time iteration (:class:`.rti.QpSolver`: hpipm, osqp, daqp, ...)
     qp_max_iter : iteration cap of the interior-point QP solvers (HPIPM, proxqp)
     osqp_max_iter : OSQP iteration cap of one RTI solve (a fixed cap keeps runs deterministic)
@@ -75,8 +91,11 @@ class NmpcSettings:
     mu_margin: float = 0.85
     v_min: float = -0.1
     sideslip: bool = True
+    slip_compensation: bool = True
+    belief_stage: int = 4
     rti_max_iterations: int = 3
     rti_violation: float = 0.05
+    rti_converge_violation: float = 0.0
     qp_solver: str = "hpipm"
     qp_max_iter: int = 50
     osqp_max_iter: int = 1000

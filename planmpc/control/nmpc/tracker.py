@@ -37,7 +37,8 @@ from numpy.typing import NDArray
 from ...body import MassProperties
 from ...planning.trajectory import Trajectory
 from ...problem import Problem
-from ...quasistatic import GRAVITY
+from ... import tyre_law
+from ...quasistatic import GRAVITY, body_contact_forces
 from ...sim.tracker import PathTracker
 from ..estimator import BodyEstimate
 from .converged import IpoptSolver, OptiBaseline
@@ -61,6 +62,21 @@ HOLD_SPEED, HOLD_FRACTION = 0.05, 0.5
 #: Progress (m) past the path's end at which the NMPC's overrun penalty starts to rise.
 END_OVERRUN = 0.05
 
+#: Friction use at which the slip feedforward stops growing (the brush model's inverse diverges at 1).
+SLIP_USE_CAP = 0.95
+
+
+def rim_speed(ground: float, slip: float) -> float:
+    """The rim speed (m/s) that gives longitudinal slip ``slip`` (-) at contact speed ``ground`` (m/s).
+
+    The slip is ``(omega R - u) / max(|omega R|, |u|)``: driving (slip along the motion) the rim runs
+    ahead, ``u / (1 - |s|)``; braking it lags, ``u (1 - |s|)``.
+    """
+    if (slip >= 0.0) == (ground >= 0.0):
+        return ground / max(1.0 - abs(slip), 1e-3)
+    return ground * (1.0 - abs(slip))
+
+
 #: Fallback re-timing: (s, v) -> trajectory on the full path, or None.
 Fallback = Callable[[float, float], Trajectory | None]
 #: Friction belief along the path: arc lengths (m) -> mu, vectorised.
@@ -77,6 +93,8 @@ class WheelPlan:
     dt : stage length (s)
     v, omega : speed (m/s) and yaw rate (rad/s) at the stage starts, shape (K + 1,)
     a, alpha : acceleration (m/s^2) and yaw acceleration (rad/s^2) per stage, shape (K,)
+    slip_r, slip_l : the longitudinal slip (-) each wheel needs for the stage's planned forces, shape (K,),
+        or None (rolling without slip)
     """
 
     t0: float
@@ -85,6 +103,13 @@ class WheelPlan:
     omega: FloatArray
     a: FloatArray
     alpha: FloatArray
+    slip_r: FloatArray | None = None
+    slip_l: FloatArray | None = None
+
+    def stage(self, t: float) -> int:
+        """The stage that holds time t (s)."""
+        tau = min(max(t - self.t0, 0.0), self.dt * len(self.a))
+        return min(int(tau // self.dt), len(self.a) - 1)
 
     def at(self, t: float) -> tuple[float, float]:
         """(v, omega) at time t (s); before the start the start values, past the end the end values."""
@@ -99,10 +124,11 @@ class WheelPlan:
         return self.t0 + self.dt * len(self.a)
 
     @staticmethod
-    def from_solution(t0: float, dt: float, sol: OcpSolution) -> "WheelPlan":
-        """The plan of an NMPC solution."""
+    def from_solution(t0: float, dt: float, sol: OcpSolution, slips: tuple[FloatArray, FloatArray] | None = None) -> "WheelPlan":
+        """The plan of an NMPC solution (with the wheels' slips for its forces, if given)."""
         assert sol.x is not None and sol.u is not None
-        return WheelPlan(t0, dt, sol.x[:, 3].copy(), sol.x[:, 4].copy(), sol.u[:, 0].copy(), sol.u[:, 1].copy())
+        slip_r, slip_l = slips if slips is not None else (None, None)
+        return WheelPlan(t0, dt, sol.x[:, 3].copy(), sol.x[:, 4].copy(), sol.u[:, 0].copy(), sol.u[:, 1].copy(), slip_r, slip_l)
 
     @staticmethod
     def from_trajectory(t0: float, dt: float, trajectory: Trajectory, t_traj: float, stages: int) -> "WheelPlan":
@@ -215,12 +241,20 @@ class NmpcTracker:
         self.t_next = -math.inf  # solve at once
 
     @property
+    def plan_distance_left(self) -> float:
+        """Arc length (m) the velocity plan still has ahead of the robot's progress (0 past its end)."""
+        traj = self.plan_trajectory
+        return max(float(traj.segment_end_s[-1]) - self.s, 0.0)
+
+    @property
     def plan_time_left(self) -> float:
         """Time (s) the velocity plan still has from the robot's progress to its end."""
         traj = self.plan_trajectory
         return float(traj.duration - traj.time_at_s(self.s))
 
-    def update(self, t: float, est: BodyEstimate, mu_along: MuAlong, props: MassProperties, resync: bool = False) -> None:
+    def update(
+        self, t: float, est: BodyEstimate, mu_along: MuAlong, props: MassProperties, resync: bool = False, guessing: bool = False
+    ) -> None:
         """Solve if one is due at time ``t`` (s).
 
         The initial state is the estimated pose with the *commanded* speed and
@@ -239,6 +273,10 @@ class NmpcTracker:
             Mass properties with the loads on board.
         resync
             Start from the estimated velocities instead of the commanded ones.
+        guessing
+            The belief at the robot rests on no evidence of its own (a learnt patch's relaxation past its
+            last slip): the stages before ``belief_stage`` then keep the nominal floor's friction circle
+            on curves too, not only on straights (see :attr:`.settings.NmpcSettings.belief_stage`).
         """
         if t + 1e-12 < self.t_next:
             return
@@ -256,9 +294,10 @@ class NmpcTracker:
                 self.stats.resyncs += 1
         near = math.hypot(est.x - self._end.x, est.y - self._end.y) <= HOLD_FRACTION * self.problem.sim.goal_tolerance
         settled = abs(est.u) < HOLD_SPEED and near
-        if settled and self.problem.v_end <= 0 and self.plan_time_left <= 0.0:
-            # The plan has ended and the robot is at the goal, nearly at rest: hold still (turning on the
-            # spot to fix the heading would only keep it from coming to rest).
+        if settled and self.problem.v_end <= 0 and self.plan_distance_left <= HOLD_FRACTION * self.problem.sim.goal_tolerance:
+            # The plan (nearly) has ended and the robot is at the goal, nearly at rest: hold still (turning on
+            # the spot to fix the heading would only keep it from coming to rest). Judged by the distance the
+            # plan has left, not its time: the last millimetres of a plan that ends at rest take a while.
             self._stop(t, est)
             return
         h_path = float(path.at(min(s, path.length)).heading)
@@ -270,9 +309,19 @@ class NmpcTracker:
         guess = self.ocp.shifted(last) if last is not None else self._guess(x0, pref.s, pref.v, pref.a, pref.alpha)
         s_stages = guess[self.ocp.ix[:-1, 0]]
         mu = np.asarray(mu_along(s_stages), dtype=float)
+        # The stages before belief_stage ask for the force that holds the path where the belief is a guess,
+        # or where the path is straight (see NmpcSettings.belief_stage).
+        mu_plan = mu.copy()
+        k_near = cfg.belief_stage
+        if k_near > 0:
+            near = np.maximum(mu_plan[:k_near], self.problem.surface.mu)
+            if not guessing:
+                kappa = np.asarray(path.at(np.clip(s_stages[:k_near], 0.0, path.length)).curvature)
+                near = np.where(np.abs(kappa) < 1e-9, near, mu_plan[:k_near])
+            mu_plan[:k_near] = near
         p = self.ocp.layout.pack(
             {
-                "mu": mu,
+                "mu": mu_plan,
                 "mass": (props.mass, *props.cog, props.yaw_inertia),
                 "path": window.path,
                 "junction_s": window.junction_s,
@@ -293,7 +342,8 @@ class NmpcTracker:
         self.stats.solve_ms.append(sol.solve_ms)
         late = self.time_budget_ms is not None and sol.solve_ms > self.time_budget_ms
         if sol.ok and not late and np.all(np.isfinite(sol.x)) and np.all(np.isfinite(sol.u)):
-            self.plan = WheelPlan.from_solution(t, cfg.dt, sol)
+            slips = self._slips(sol, mu, props) if cfg.slip_compensation else None
+            self.plan = WheelPlan.from_solution(t, cfg.dt, sol, slips)
             self._u_prev = sol.u[0, :2].copy()
             self._consecutive = 0
             self._warm = True
@@ -305,6 +355,25 @@ class NmpcTracker:
             self._fall_back(t, est)
         elif self.plan is None or t >= self.plan.t_end:
             self._stop(t, est)
+
+    def _slips(self, sol: OcpSolution, mu: FloatArray, props: MassProperties) -> tuple[FloatArray, FloatArray]:
+        """The longitudinal slip each wheel needs for each stage's planned forces (brush model, at the belief).
+
+        Feedforward: a tyre delivers force only through slip, so wheels that roll at the kinematic speeds
+        brake and drive less, and turn the robot less, than planned; near the friction limit the slip is
+        several per cent. The planned forces are the quasi-static ones of the stage's motion, the lateral
+        one split as the solution's ``eta``; the use is capped at :data:`SLIP_USE_CAP`.
+        """
+        assert sol.x is not None and sol.u is not None
+        robot = self.problem.robot
+        x, u = sol.x[:-1], sol.u
+        f = body_contact_forces(robot, props.mass, props.cog, props.yaw_inertia, x[:, 3], x[:, 4], u[:, 0], u[:, 1])
+        fy_r = u[:, 2] * props.mass * GRAVITY
+        k = robot.tyre.slip_stiffness
+        mu = np.maximum(mu, 1e-3)
+        sx_r = tyre_law.slip_for_force(f.fx_r, fy_r, f.n_r, mu, k, SLIP_USE_CAP)[0]
+        sx_l = tyre_law.slip_for_force(f.fx_l, f.fy - fy_r, f.n_l, mu, k, SLIP_USE_CAP)[0]
+        return sx_r, sx_l
 
     def _project(self, x: float, y: float) -> tuple[float, float]:
         """(s, e) of a point: the path's projection, continued along the end's tangent past the end.
@@ -363,11 +432,16 @@ class NmpcTracker:
         """Wheel angular velocity references (rad/s) at time t: finite and within the motors' reach."""
         if self.plan is None:
             return 0.0, 0.0
-        v, omega = self.plan.at(t)
+        plan = self.plan
+        v, omega = plan.at(t)
         robot = self.problem.robot
         half = 0.5 * robot.track
-        wr = (v + omega * half) / robot.wheel_radius
-        wl = (v - omega * half) / robot.wheel_radius
+        ur, ul = v + omega * half, v - omega * half
+        if plan.slip_r is not None and plan.slip_l is not None:
+            k = plan.stage(t)
+            ur, ul = rim_speed(ur, float(plan.slip_r[k])), rim_speed(ul, float(plan.slip_l[k]))
+        wr = ur / robot.wheel_radius
+        wl = ul / robot.wheel_radius
         lim = self._wheel_max
         wr = min(max(wr, -lim), lim) if math.isfinite(wr) else 0.0
         wl = min(max(wl, -lim), lim) if math.isfinite(wl) else 0.0
