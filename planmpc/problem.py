@@ -9,11 +9,16 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
 from .body import Load, MassProperties, loaded_mass_properties
 from .geometry import Path, SectionSpec
 from .robot import Robot, paper_robot
 from .sim.config import SensorSettings, SimSettings
 from .surface import Surface
+
+FloatArray = NDArray[np.float64]
 
 
 @dataclass(frozen=True)
@@ -107,3 +112,20 @@ class Problem:
     def mass_properties_at(self, s: float) -> MassProperties:
         """Mass properties of the robot with the loads on board at arc length ``s`` (m)."""
         return loaded_mass_properties(self.robot.mass_properties, self.loads, s)
+
+    def mass_properties_along(self, s: ArrayLike) -> tuple[FloatArray, tuple[FloatArray, FloatArray, FloatArray], FloatArray]:
+        """Mass (kg), CoG (m, body frame) and yaw inertia (kg m^2) with the loads on board at arc lengths ``s`` (m).
+
+        Arrays of the shape of ``s``, one value per point (the loads' schedule along the path), in the
+        argument order of :func:`planmpc.quasistatic.body_contact_forces`.
+        """
+        arr = np.asarray(s, dtype=float)
+        mass, xg, yg, h, izz = (np.empty(arr.shape) for _ in range(5))
+        cache: dict[tuple[bool, ...], MassProperties] = {}
+        for i, si in np.ndenumerate(arr):
+            key = tuple(load.active(float(si)) for load in self.loads)
+            props = cache.get(key)
+            if props is None:
+                props = cache[key] = self.mass_properties_at(float(si))
+            mass[i], (xg[i], yg[i], h[i]), izz[i] = props.mass, props.cog, props.yaw_inertia
+        return mass, (xg, yg, h), izz

@@ -47,7 +47,7 @@ CASES: dict[str, list[list[str]]] = {
     ],
     "plan --csv": [["plan", "paper-fig4"]],
     "compare --json": [["compare", "paper-fig4"], ["compare", "hairpin", "--solver", "exact", "--grid", "200"]],
-    "simulate --json": [["simulate", "paper-fig4", "--controller", "low"]],
+    "simulate --json": [["simulate", "paper-fig4", "--controller", "low"], ["simulate", "{fig4_patch}", "--controller", "combined"]],
     "simulate --csv": [["simulate", "paper-fig4", "--controller", name] for name in ("low", "fixed", "nmpc", "combined")],
     "experiment --json": [["experiment", "{fig4_patch}", "--out", "{tmp}/exp"]],
     "bench --json": [["bench", "--quick", "--only", "planning"]],
@@ -83,7 +83,7 @@ def documented(section: str) -> list[str]:
 
 #: (section, documented key suffix) -> the keys of the object it names (a distribution: docs/cli.md says so once).
 DISTRIBUTIONS = {
-    "sweep --json": (".max_error", ".excess", ".rms_error", ".final_error", ".bounds.bound", ".bounds.pointmass"),
+    "sweep --json": (".max_error", ".excess", ".rms_error", ".final_error", ".wheel_error_rms", ".bounds.bound", ".bounds.pointmass"),
 }
 DISTRIBUTION_KEYS = ("p50", "p90", "p99", "max")
 

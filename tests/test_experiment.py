@@ -34,4 +34,4 @@ def test_metrics_and_patch_check_without_patches():
     assert table.count("\n") == 3  # header, rule, two rows
     m = experiment_metrics(result)
     assert m["low_over_combined_max_error"] > 0
-    assert patch_estimates(problem, result.runs["low"]) == ()  # the low level has no friction estimate
+    assert patch_estimates(problem, result.runs["low"].log) == () and result.runs["low"].mu_patches == ()  # the low level has no friction estimate

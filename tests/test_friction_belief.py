@@ -117,3 +117,21 @@ def test_the_oracles():
     clairvoyant = ClairvoyantBelief(truth)
     assert clairvoyant.mu_at(8.5) == 0.3 and list(clairvoyant.mu_along([1.0, 4.0])) == [0.8, 0.2]
     assert NominalBelief(0.8).mu_at(4.0) == 0.8
+
+
+def test_the_belief_on_evidence_is_what_the_slip_taught():
+    belief = FrictionBelief(ROBOT, 0.8, 0.01)
+    assert belief.evidence_at(5.0) is None
+    feed(belief, 5.0, 5.6, True, 1.5)
+    ev = belief.evidence[-1]
+    assert belief.evidence_at(5.3) == ev.mu and belief.evidence_at(ev.s_last + 0.01) is None
+
+
+def test_by_default_the_plan_holds_the_patch_until_it_is_more_likely_over():
+    belief = FrictionBelief(ROBOT, 0.8, 0.01)  # caution 1: the mean less one standard deviation
+    feed(belief, 5.0, 5.6, True, 1.5)
+    ev = belief.evidence[-1]
+    half = belief.settings.relaxation_length * math.log(2.0)
+    assert belief.mu_at(ev.s_last + 0.9 * half) == pytest.approx(ev.mu, abs=0.02)
+    assert belief.mu_at(ev.s_last + 1.5 * half) > ev.mu + 0.05
+    assert belief.mu_at(ev.s_last + 10.0 * half) == pytest.approx(0.8, abs=0.02)

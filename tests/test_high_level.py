@@ -42,19 +42,28 @@ def course_runs():
 def test_friction_awareness_on_the_paper_course(course_runs):
     problem, runs = course_runs
     comb, nmpc = runs["combined"], runs["nmpc"]
-    assert comb.completed and comb.error_max < nmpc.error_max
-    assert nmpc.mu_estimate is None  # the ablation has no friction estimate
+    # issue 6's bounds on the bundled experiment, and well ahead of the friction-blind ablation
+    assert comb.completed and comb.error_max < 0.20 and comb.error_rms < 0.06 and comb.error_final < 0.05
+    assert comb.error_max < nmpc.error_max - 0.05
+    assert nmpc.mu_estimate is None and nmpc.mu_patches == ()  # the ablation has no friction estimate
+    assert len(comb.mu_patches) == len(problem.surface.patches)
+    for est in comb.mu_patches:
+        # what the slip taught is the patch's mu; off the slip the belief relaxes, and after it grip returns
+        assert est.detected and est.mu_learned is not None
+        assert abs(est.mu_learned - est.mu) < 0.2 * est.mu, est
+        assert est.recovered
     log = comb.log
-    s, est, slipping = log["s"], log["ctrl_mu_est"], log["ctrl_slipping"] > 0.5
-    for patch in problem.surface.patches:
-        on = (s >= patch.s_start) & (s < patch.s_end)
-        assert (on & slipping).any(), f"no slip detected on the patch at s {patch.s_start}"
-        first = log["t"][on & slipping][0]
-        judged = on & (log["t"] > first + 0.2)
-        assert abs(math.fsum(est[judged]) / judged.sum() - patch.mu) < 0.2 * patch.mu
-    # grip returns: nominal again once past the last patch and the map's look-ahead
-    assert est[-1] == pytest.approx(problem.surface.mu)
+    assert log["ctrl_mu_est"][-1] == pytest.approx(problem.surface.mu)
     assert all(math.isfinite(v) for v in log["cmd_r"]) and all(math.isfinite(v) for v in log["cmd_l"])
+
+
+def test_combined_on_the_icy_arcs():
+    # three long icy arcs entered from tight dry corners: the belief must learn the ice and hold it
+    problem = load_problem("icy-arcs")
+    comb, nmpc = simulate(problem, "combined", seed=0), simulate(problem, "nmpc", seed=0)
+    assert comb.completed and comb.error_rms < 0.06 and comb.error_final < 0.05
+    assert comb.error_max < 0.25 and comb.error_max < nmpc.error_max - 0.3
+    assert all(est.detected and abs(est.mu_learned - est.mu) < 0.2 * est.mu for est in comb.mu_patches)
 
 
 def test_replanning_grid_grows_with_long_paths():

@@ -156,9 +156,66 @@ def test_without_fallback_the_tracker_stops(fig4):
     assert tracker.wheel_speeds(10.0) == (0.0, 0.0)
 
 
+def _friction_excess(problem, sol, mu):
+    """Each stage's friction-row value of both wheels at ``mu`` (<= slack where the row holds), shape (2, K)."""
+    props = problem.robot.mass_properties
+    x, u = sol.x, sol.u
+    f = body_contact_forces(problem.robot, props.mass, props.cog, props.yaw_inertia, x[:-1, 3], x[:-1, 4], u[:, 0], u[:, 1])
+    fy_r = u[:, 2] * props.mass * GRAVITY
+    n0 = 0.5 * props.mass * GRAVITY * (problem.robot.wheelbase - props.cog[0]) / problem.robot.wheelbase
+    cap = SETTINGS.mu_margin * mu
+    return np.array([(fx**2 + fy**2 - (cap * n) ** 2) / (cap * n0) ** 2 for fx, fy, n in ((f.fx_r, fy_r, f.n_r), (f.fx_l, f.fy - fy_r, f.n_l))])
+
+
+def test_first_stages_ask_for_the_nominal_floor_and_the_rest_for_the_belief(fig4):
+    # on the arc of radius 0.75 at 1.5 m/s on mu 0.3: the cornering alone asks more than the belief allows
+    problem, traj, _ = fig4
+    settings = dataclasses.replace(SETTINGS, ipopt_max_iter=500)
+    tracker = NmpcTracker(problem, traj, settings, SolveMode.CONVERGED, ocp=Ocp(problem.robot, problem.limits, settings))
+    arc_start = float(np.cumsum(problem.path.section_lengths)[0])
+    s0 = arc_start + 0.3
+    at = problem.path.at(s0)
+    est = BodyEstimate(float(at.x), float(at.y), float(at.heading), 1.5, 0.0, 1.5 * float(at.curvature), 0.0, 0.0, 0.01, 0.01)
+    tracker.s = s0
+    tracker.update(0.0, est, lambda s: np.full(np.shape(s), 0.3), problem.robot.mass_properties)
+    sol = tracker.last
+    assert sol.ok
+    k = settings.belief_stage
+    at_belief = _friction_excess(problem, sol, 0.3) - sol.slack
+    at_nominal = _friction_excess(problem, sol, 0.8) - sol.slack
+    assert at_belief[:, :k].max() > 0.05  # the path-holding force of the nominal floor, now
+    assert at_nominal[:, :k].max() <= 1e-6
+    assert at_belief[:, k:].max() <= 1e-6  # the speed shed for what lies ahead: at the belief
+
+
 def test_wheel_plan_is_piecewise_linear():
     plan = WheelPlan(1.0, 0.1, np.array([0.0, 0.1, 0.3]), np.zeros(3), np.array([1.0, 2.0]), np.zeros(2))
     assert plan.at(1.05) == pytest.approx((0.05, 0.0))
     assert plan.at(1.15) == pytest.approx((0.2, 0.0))
     assert plan.at(5.0) == pytest.approx((0.3, 0.0))
     assert plan.at(0.0) == pytest.approx((0.0, 0.0))
+
+
+@pytest.mark.parametrize("ground", [1.2, -0.8, 0.05])
+@pytest.mark.parametrize("slip", [0.0, 0.03, -0.03, 0.2, -0.2])
+def test_rim_speed_gives_the_slip_the_plant_defines(ground, slip):
+    from planmpc.control.nmpc.tracker import rim_speed
+
+    # the plant's steady slip: (omega R - u) / max(|omega R|, |u|), along the motion when driving
+    slip_along = slip if ground > 0 else -slip
+    rim = rim_speed(ground, slip_along)
+    assert (rim - ground) / max(abs(rim), abs(ground)) == pytest.approx(slip_along, abs=1e-12)
+
+
+def test_the_wheel_references_carry_the_planned_slip(fig4):
+    problem, traj, ocp = fig4
+    tracker = NmpcTracker(problem, traj, SETTINGS, SolveMode.RTI, ocp=ocp)
+    k = 4
+    v, w = np.full(k + 1, 1.0), np.zeros(k + 1)
+    braking = np.full(k, -0.05)
+    tracker.plan = WheelPlan(0.0, SETTINGS.dt, v, w, np.zeros(k), np.zeros(k), braking, braking)
+    wr, wl = tracker.wheel_speeds(0.01)
+    rolling = 1.0 / problem.robot.wheel_radius
+    assert wr == pytest.approx(0.95 * rolling) and wl == pytest.approx(0.95 * rolling)  # braking: the rims lag
+    tracker.plan = WheelPlan(0.0, SETTINGS.dt, v, w, np.zeros(k), np.zeros(k))
+    assert tracker.wheel_speeds(0.01)[0] == pytest.approx(rolling)  # no slip planned: rolling

@@ -30,11 +30,14 @@ the floors' patches (puddles, polished or icy stretches of one to a few
 metres) are as likely to go on over the NMPC's look-ahead (1.5 s at up to
 2 m/s) as to end within it. The two ways of being wrong do not cost the same:
 a belief that ends a patch too soon sends the robot into the rest of it at
-speed, one that keeps it too long costs speed only, because where the belief
-is a guess (:meth:`FrictionBelief.guessing`: past the patch's last slip) the
-NMPC's first stages ask for the force that holds the path whatever the belief
-says (:attr:`.nmpc.settings.NmpcSettings.belief_stage`), and the grip that
-shows then ends the patch at once. Nothing is kept for a fixed
+speed, one that keeps it too long costs speed only, because the NMPC's first
+stages ask for the force that holds the path whatever the belief says
+(:attr:`.nmpc.settings.NmpcSettings.belief_stage`), and the grip that shows
+then ends the patch at once. For the same reason the controller plans with
+the mean less one standard deviation (:attr:`BeliefSettings.caution`): on
+the patch-or-prior mixture that is the patch's own mu until the patch is
+more likely over than not (``exp(-d / l) = 1/2``, ``d = l ln 2``, about 2 m
+past the last slip), then it rises to the prior. Nothing is kept for a fixed
 distance, and slip on a straight does not make the dry curve after it ice:
 the belief comes back as the robot goes on without slipping, and at once when
 the tyres show grip.
@@ -89,10 +92,6 @@ class FrictionBeliefLike(Protocol):
         """The believed mu at arc lengths ``s`` (m), vectorised."""
         ...
 
-    def guessing(self, s: float) -> bool:
-        """Whether the belief at ``s`` (m) rests on no evidence of its own (a guess the robot may not bet the path on)."""
-        ...
-
     def surface(self) -> Surface:
         """The belief as a piecewise-constant floor for the planner."""
         ...
@@ -137,10 +136,10 @@ class BeliefSettings:
     mature_samples : readings of a slip event before its mu is judged against later traction
     model_error : relative error of a slip reading from the model (castor, load transfer, one wheel saturated)
     caution : the belief the controller plans with is the mean minus this many standard deviations (never
-        below the patch's own mu): 0 plans with the mean
-    evidence_reach : distance (m) past a patch's last slip over which the belief still counts as evidence
-        (the detector's verdict lags the tyres by a few samples); beyond it the belief is a guess
-        (:meth:`FrictionBelief.guessing`)
+        below the patch's own mu): 0 plans with the mean; 1 (the default) holds the patch's mu until the
+        patch is more likely over than not (see the module's floor model). On the sweep's training
+        scenarios (ice-on-curves 1012-1059, wet-braking-zones and mixed 1000-1011) it cut the mean max
+        error on ice from 0.092 to 0.086 m and kept icy-arcs' long icy arcs at 0.03 m (0.58 m with 0)
     """
 
     relaxation_length: float = 3.0
@@ -154,8 +153,7 @@ class BeliefSettings:
     grip_samples: int = 5
     mature_samples: int = 10
     model_error: float = 0.05
-    caution: float = 0.0
-    evidence_reach: float = 0.3
+    caution: float = 1.0
 
 
 @dataclass
@@ -364,17 +362,12 @@ class FrictionBelief:
         gap = self.mu_prior - ev.mu
         return math.sqrt(p * ev.std**2 + p * (1.0 - p) * gap * gap)
 
-    def guessing(self, s: float) -> bool:
-        """Whether the belief at ``s`` (m) is the relaxation of a patch beyond its evidence.
-
-        True more than ``evidence_reach`` past the last slip of the governing patch (and before grip
-        ended it): the floor there was never seen, the belief is the memoryless guess of the module's
-        floor model. False on the prior, on a patch's evidence, and past its grip.
-        """
+    def evidence_at(self, s: float) -> float | None:
+        """The mu slip taught at ``s`` (m) where ``s`` lies on a patch's evidence (start to last slip), else None."""
         ev = self._governing(s)
-        if ev is None or (ev.s_grip is not None and s >= ev.s_grip):
-            return False
-        return s > ev.s_last + self.settings.evidence_reach
+        if ev is None or s > ev.s_last:
+            return None
+        return ev.mu
 
     def mu_along(self, s: ArrayLike) -> FloatArray:
         """The believed mu at arc lengths ``s`` (m), vectorised."""
@@ -429,10 +422,6 @@ class NominalBelief:
         """The prior, vectorised."""
         return np.full(np.shape(s), self.mu_prior)
 
-    def guessing(self, s: float) -> bool:
-        """Never: the prior is what the robot was told."""
-        return False
-
     def surface(self) -> Surface:
         """The nominal floor."""
         return Surface(self.mu_prior)
@@ -483,10 +472,6 @@ class TouchOracleBelief:
         """Vectorised :meth:`mu_at`."""
         return self.surface().mu_at_s(s)
 
-    def guessing(self, s: float) -> bool:
-        """Never: what it holds is the truth."""
-        return False
-
 
 @dataclass
 class ClairvoyantBelief:
@@ -517,7 +502,3 @@ class ClairvoyantBelief:
     def mu_along(self, s: ArrayLike) -> FloatArray:
         """The true mu, vectorised."""
         return self.truth.mu_at_s(s)
-
-    def guessing(self, s: float) -> bool:
-        """Never: it knows the floor."""
-        return False

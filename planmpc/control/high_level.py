@@ -68,6 +68,7 @@ class Telemetry(IntEnum):
     REPLANS = 9  # re-timings so far
     MU_STD = 10  # the belief's standard deviation at the robot (-), 0 where it has none
     V_CMD = 11  # commanded speed (m/s)
+    MU_LEARNED = 12  # the slip evidence's mu where the robot is on it (-), NaN elsewhere
 
 
 class HighLevelController:
@@ -198,7 +199,7 @@ class HighLevelController:
             new = self._retime(s, max(est.u, 0.0))
             if new is not None:
                 self.tracker.set_plan(new)
-        self.tracker.update(t, est, belief.mu_along, props, guessing=belief.guessing(s))
+        self.tracker.update(t, est, belief.mu_along, props)
         half = 0.5 * self.period
         r_now = self.tracker.wheel_speeds(t - half)
         r_next = self.tracker.wheel_speeds(t + half)
@@ -210,6 +211,8 @@ class HighLevelController:
         tel[Telemetry.REF_R], tel[Telemetry.REF_L] = r_now
         tel[Telemetry.MU_EST] = belief.mu_at(s) if belief.estimates else math.nan
         tel[Telemetry.MU_STD] = getattr(belief, "std_at", lambda _: 0.0)(s)
+        learned = getattr(belief, "evidence_at", lambda _: None)(s)
+        tel[Telemetry.MU_LEARNED] = math.nan if learned is None else learned
         tel[Telemetry.SLIPPING] = float(slipping)
         tel[Telemetry.S_EST], tel[Telemetry.U_EST], tel[Telemetry.V_EST] = s, est.u, est.v
         tel[Telemetry.REPLANS] = self.replans

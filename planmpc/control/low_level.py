@@ -34,7 +34,7 @@ from ..robot import Robot
 from .adaptive_pid import AdaptationSettings, AdaptiveWheelPid
 from .base import DriverLimits, SensorReadingLike, sanitize_voltage
 from .pid import WheelPid
-from .reference import kinematic_speeds, shaped_references, slip_compensated_speeds
+from .reference import PropsAlong, kinematic_speeds, shaped_references, slip_compensated_speeds
 from .wheel_model import PoleDesign, WheelModel
 
 FloatArray = NDArray[np.float64]
@@ -78,6 +78,10 @@ class LowLevelController:
         Poles, adaptation (None: fixed gains), feedforward, preview.
     props
         Mass properties the nominal model is computed for (default: the empty robot).
+    props_along
+        The loads' schedule along the path (``Problem.mass_properties_along``) for the slip-compensated
+        references, read at each reference sample's planned progress (the low level has no position
+        feedback: where the plan says the robot is); None: ``props`` throughout.
     mu
         Floor friction the slip compensation assumes.
     name
@@ -102,6 +106,7 @@ class LowLevelController:
         props: MassProperties | None = None,
         mu: float = 0.8,
         name: str = "low",
+        props_along: PropsAlong | None = None,
     ) -> None:
         self.name = name
         self.design = design
@@ -112,7 +117,7 @@ class LowLevelController:
         nominal = WheelModel.nominal(robot, props, period)
         self.nominal = nominal
         self.steps = int(math.ceil(horizon / period)) + 2
-        speeds = slip_compensated_speeds(robot, props, mu) if design.slip_compensation else kinematic_speeds
+        speeds = slip_compensated_speeds(robot, props, mu, props_along) if design.slip_compensation else kinematic_speeds
         head = int(math.ceil(0.5 * max(period, design.preview) / period)) + 2
         refs = shaped_references(trajectory, period, np.arange(-head, self.steps + 2), design.preview, speeds)
         self.ref_r: list[float] = refs[0][head:].tolist()

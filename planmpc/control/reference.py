@@ -39,12 +39,14 @@ from numpy.typing import ArrayLike, NDArray
 
 from ..body import MassProperties
 from ..planning.trajectory import Trajectory, TrajectorySample
-from ..quasistatic import wheel_forces
+from ..quasistatic import body_contact_forces, wheel_forces
 from ..robot import Robot
 from ..tyre_law import slip_for_force
 
 FloatArray = NDArray[np.float64]
 SpeedsFn = Callable[[TrajectorySample, float], tuple[FloatArray, FloatArray]]
+#: Arc lengths (m) -> mass (kg), CoG (m) and yaw inertia (kg m^2) there, arrays of their shape.
+PropsAlong = Callable[[FloatArray], tuple[FloatArray, tuple[FloatArray, FloatArray, FloatArray], FloatArray]]
 
 #: Friction use at which the slip compensation stops growing.
 USE_CAP = 0.98
@@ -65,7 +67,7 @@ def brush_slip(fx: ArrayLike, fy: ArrayLike, n: ArrayLike, mu: float, slip_stiff
     return slip_for_force(fx, fy, n, mu, slip_stiffness, USE_CAP)
 
 
-def slip_compensated_speeds(robot: Robot, props: MassProperties, mu: float) -> SpeedsFn:
+def slip_compensated_speeds(robot: Robot, props: MassProperties, mu: float, props_along: PropsAlong | None = None) -> SpeedsFn:
     """A function ``speeds(sample, dt)`` from a trajectory sampled every ``dt`` s to the slip-compensated wheel speeds (rad/s).
 
     Parameters
@@ -76,6 +78,9 @@ def slip_compensated_speeds(robot: Robot, props: MassProperties, mu: float) -> S
         The mass properties the controller assumes.
     mu
         The floor friction the controller assumes.
+    props_along
+        Mass, CoG and yaw inertia at arc lengths (``Problem.mass_properties_along``): the loads' schedule
+        along the path, read at each sample's planned progress; None: ``props`` everywhere.
     """
     tyre = robot.tyre
     k = tyre.slip_stiffness
@@ -85,7 +90,11 @@ def slip_compensated_speeds(robot: Robot, props: MassProperties, mu: float) -> S
 
     def speeds(sample: TrajectorySample, dt: float) -> tuple[FloatArray, FloatArray]:
         v, a, kappa = sample.v, sample.a, sample.curvature
-        f = wheel_forces(robot, props, v, a, kappa)
+        if props_along is None:
+            f = wheel_forces(robot, props, v, a, kappa)
+        else:
+            mass, cog, izz = props_along(sample.s)
+            f = body_contact_forces(robot, mass, cog, izz, v, v * kappa, a, a * kappa)
         r = v * kappa
         uw = (v + r * half, v - r * half)
         vref = (np.sqrt(uw[0] ** 2 + floor**2), np.sqrt(uw[1] ** 2 + floor**2))

@@ -23,12 +23,14 @@ Builder = Callable[..., Controller]  # (problem, trajectory, period, horizon, **
 
 
 def _low(problem: Problem, trajectory: Trajectory, period: float, horizon: float, **options: object) -> Controller:
-    return LowLevelController(problem.robot, trajectory, period, horizon, LowLevelDesign(), mu=problem.surface.mu, name="low")
+    along = problem.mass_properties_along if problem.loads else None
+    return LowLevelController(problem.robot, trajectory, period, horizon, LowLevelDesign(), mu=problem.surface.mu, name="low", props_along=along)
 
 
 def _fixed(problem: Problem, trajectory: Trajectory, period: float, horizon: float, **options: object) -> Controller:
     design = LowLevelDesign(adaptation=None)
-    return LowLevelController(problem.robot, trajectory, period, horizon, design, mu=problem.surface.mu, name="fixed")
+    along = problem.mass_properties_along if problem.loads else None
+    return LowLevelController(problem.robot, trajectory, period, horizon, design, mu=problem.surface.mu, name="fixed", props_along=along)
 
 
 #: Grid of the optimal planner when the high level replans (intervals).
@@ -84,7 +86,11 @@ def _high(kind: BeliefKind, name: str) -> Builder:
         detector = None
         if kind == "learned":
             belief = fb.FrictionBelief(problem.robot, mu, period, options.get("belief_settings") or fb.BeliefSettings())
-            detector = SlipDetector(problem.robot, SlipSettings.for_problem(problem, period))
+            slip_settings = SlipSettings.for_problem(problem, period)
+            overrides = options.get("slip_overrides")
+            if overrides:
+                slip_settings = dataclasses.replace(slip_settings, **overrides)  # type: ignore[arg-type]
+            detector = SlipDetector(problem.robot, slip_settings)
         elif kind == "nominal":
             belief = fb.NominalBelief(mu)
         elif kind == "touch":
@@ -92,7 +98,8 @@ def _high(kind: BeliefKind, name: str) -> Builder:
         else:
             belief = fb.ClairvoyantBelief(problem.surface)
         return HighLevelController(
-            problem, trajectory, period, horizon, belief=belief, detector=detector, planner=replan_planner, mode=mode,
+            problem, trajectory, period, horizon, belief=belief, detector=detector,
+            planner=replan_planner if options.get("replan", True) else None, mode=mode,
             settings=settings, name=name,  # type: ignore[arg-type]
         )
 
@@ -131,8 +138,11 @@ def build_controller(
     """The controller called ``name``; ``options`` reach its builder.
 
     The high level takes ``nmpc_mode`` (a :class:`~.nmpc.settings.SolveMode` value),
-    ``nmpc_settings`` (:class:`~.nmpc.settings.NmpcSettings`) and, for ``combined``,
-    ``belief_settings`` (:class:`~.friction_belief.BeliefSettings`).
+    ``nmpc_settings`` (:class:`~.nmpc.settings.NmpcSettings`), ``replan`` (False: never re-time the
+    reference when the belief changes) and, for ``combined``, ``belief_settings``
+    (:class:`~.friction_belief.BeliefSettings`) and ``slip_overrides`` (fields of
+    :class:`~.slip.SlipSettings` replaced in the problem's detector settings). The ablations of a
+    mechanism (the tests' and the tuning's) go through these options.
 
     Raises
     ------

@@ -13,6 +13,7 @@ from ..problem import Problem
 from . import style
 from .path_figure import draw_path
 from .plan_figure import draw_patches_s
+from .words import compare_errors
 
 COLORS = style.CONTROLLER_COLORS
 LABELS = {
@@ -194,9 +195,11 @@ def report_markdown(result: ExperimentResult, figures: dict[str, str]) -> str:
             f"The low level alone strays up to {low.error_max:.2f} m from the path "
             f"({'it reaches the goal' if low.completed else 'and does not finish: ' + low.message}); combined control "
             f"stays within {comb.error_max:.3f} m (RMS {comb.error_rms:.3f} m) and ends {comb.error_final:.3f} m from "
-            f"the goal: {low.error_max / max(comb.error_max, 1e-9):.1f} times smaller a worst error.",
+            f"the goal: {compare_errors('combined', comb.error_max, 'the low level', low.error_max)}.",
             "",
         ]
+    if "nmpc" in runs and "combined" in runs:
+        lines += [f"Against its friction-blind ablation: {compare_errors('combined', runs['combined'].error_max, 'nmpc', runs['nmpc'].error_max)}.", ""]
     if result.patches:
         lines += ["## Friction estimate (combined)", "", patch_table(result), ""]
     lines += ["## Figures", ""]

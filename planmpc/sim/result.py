@@ -11,12 +11,15 @@ import csv
 from dataclasses import dataclass, field
 from enum import Enum
 from pathlib import Path as FilePath
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 from numpy.typing import NDArray
 
 from ..control.base import MpcStats
+
+if TYPE_CHECKING:
+    from .patch_estimates import PatchEstimate
 
 FloatArray = NDArray[np.float64]
 
@@ -94,6 +97,10 @@ class SimResult:
     slip_events : number of times slipping began
     mpc : NMPC solver statistics (zeros without an NMPC)
     mu_estimate : the controller's last friction estimate, None if it has none
+    wheel_error_rms : root-mean-square over the run and both wheels of the wheel speed against the speed
+        the controller commanded (rad/s): how well the wheel loops track; None without commands logged
+    mu_patches : how the estimate did on each of the floor's patches (:mod:`.patch_estimates`), empty for
+        controllers without an estimate
     control_period, substeps : the loop's period (s) and RK4 substeps per period
     log : the time series
     wall_time : seconds of computation (not in :meth:`as_dict`: it varies run to run)
@@ -115,6 +122,8 @@ class SimResult:
     log: SimLog = field(repr=False)
     mpc: MpcStats = field(default_factory=MpcStats)
     mu_estimate: float | None = None
+    mu_patches: tuple["PatchEstimate", ...] = ()
+    wheel_error_rms: float | None = None
     wall_time: float = field(default=0.0, compare=False)
 
     @property
@@ -137,6 +146,7 @@ class SimResult:
             "time": self.time,
             "error": {"max": self.error_max, "rms": self.error_rms, "final": self.error_final},
             "slip": {"time": self.slip_time, "events": self.slip_events},
+            "wheel_error_rms": self.wheel_error_rms,
             "mpc": {
                 "solves": m.solves,
                 "median_ms": m.median_ms,
@@ -146,6 +156,7 @@ class SimResult:
                 "fallbacks": m.fallbacks,
             },
             "mu_estimate": self.mu_estimate,
+            "mu_patches": [p.as_dict() for p in self.mu_patches],
             "status": self.status.value,
             "message": self.message,
             "seed": self.seed,

@@ -48,6 +48,7 @@ from ..dynamics.params import PlantParams
 from ..dynamics.plant import Plant, PlantDiverged, rolling_state
 from ..planning.result import VelocityPlan
 from ..problem import Problem
+from .patch_estimates import patch_estimates
 from .result import MpcStats, SimLog, SimResult, SimStatus
 from .sensors import Sensors
 from .tracker import PathTracker, SurfaceLookup
@@ -282,6 +283,14 @@ def simulate(
     columns = (*EXTRA_COLUMNS, *STATE_NAMES, *OUTPUT_NAMES, *tel_names)
     data = np.concatenate([log_extra, log_state[:n], log_out[:n], log_tel[:n]], axis=1)
     mpc = getattr(ctrl, "mpc_stats", None)
+    sim_log = SimLog(columns, data)
+    wheel_rms = None
+    if "ctrl_ref_r" in columns:
+        dr = sim_log["omega_r"] - sim_log["ctrl_ref_r"]
+        dl = sim_log["omega_l"] - sim_log["ctrl_ref_l"]
+        wheel_rms = float(np.sqrt(np.mean(0.5 * (dr * dr + dl * dl))))
+    mu_estimate = getattr(ctrl, "mu_estimate", None)
+    mu_patches = patch_estimates(problem, sim_log) if mu_estimate is not None else ()
     return SimResult(
         problem=problem.name,
         controller=ctrl.name,
@@ -296,8 +305,10 @@ def simulate(
         slip_events=int(slip_events),
         control_period=period,
         substeps=plant.substeps,
-        log=SimLog(columns, data),
+        log=sim_log,
         mpc=mpc() if callable(mpc) else MpcStats(),
-        mu_estimate=getattr(ctrl, "mu_estimate", None),
+        mu_estimate=mu_estimate,
+        mu_patches=mu_patches,
+        wheel_error_rms=wheel_rms,
         wall_time=clock.perf_counter() - wall0,
     )

@@ -15,6 +15,8 @@ from typing import Any, Iterable, Sequence
 
 import numpy as np
 
+from ..report.words import share_worse
+
 #: Percentiles reported for every distribution.
 PERCENTILES = (("p50", 50.0), ("p90", 90.0), ("p99", 99.0))
 #: A controller "wins" a scenario when its max error is lower by more than this (m).
@@ -50,6 +52,7 @@ def controller_summary(records: Sequence[dict[str, Any]]) -> dict[str, Any]:
         "excess": distribution([r["excess"] for r in done if r.get("excess") is not None]),
         "rms_error": distribution([x["error"]["rms"] for x in res]),
         "final_error": distribution([x["error"]["final"] for x in res]),
+        "wheel_error_rms": distribution([x.get("wheel_error_rms") for x in res]),
         "mpc": {
             "runs": len(mpc),
             "median_ms": float(np.median([m["median_ms"] for m in mpc])) if mpc else None,
@@ -65,9 +68,13 @@ def controller_summary(records: Sequence[dict[str, Any]]) -> dict[str, Any]:
 def pair_wins(records: Sequence[dict[str, Any]], controllers: Sequence[str]) -> list[dict[str, Any]]:
     """For each pair (a, b): the share of (scenario, seed) cases where each has the lower max error by > 1 cm."""
     by_case: dict[tuple[str, int], dict[str, float]] = defaultdict(dict)
+    wheel: dict[tuple[str, int], dict[str, float]] = defaultdict(dict)
     for r in records:
         if _ok(r):
-            by_case[(r["problem"], int(r["seed"]))][r["controller"]] = r["result"]["error"]["max"]
+            case = (r["problem"], int(r["seed"]))
+            by_case[case][r["controller"]] = r["result"]["error"]["max"]
+            if r["result"].get("wheel_error_rms") is not None:
+                wheel[case][r["controller"]] = r["result"]["wheel_error_rms"]
     out = []
     for i, a in enumerate(controllers):
         for b in controllers[i + 1 :]:
@@ -75,6 +82,7 @@ def pair_wins(records: Sequence[dict[str, Any]], controllers: Sequence[str]) -> 
             n = len(pairs)
             a_wins = sum(1 for ea, eb in pairs if ea < eb - WIN_MARGIN)
             b_wins = sum(1 for ea, eb in pairs if eb < ea - WIN_MARGIN)
+            wheels = [(c[a], c[b]) for c in wheel.values() if a in c and b in c]
             out.append({
                 "a": a,
                 "b": b,
@@ -82,6 +90,7 @@ def pair_wins(records: Sequence[dict[str, Any]], controllers: Sequence[str]) -> 
                 "a_wins": a_wins / n if n else None,
                 "b_wins": b_wins / n if n else None,
                 "ties": (n - a_wins - b_wins) / n if n else None,
+                "a_tracks_wheels_better": sum(1 for wa, wb in wheels if wa < wb) / len(wheels) if wheels else None,
             })
     return out
 
@@ -131,6 +140,19 @@ def summarise(records: Sequence[dict[str, Any]], controllers: Sequence[str], fam
     return out
 
 
+def _oriented(pairs: Sequence[dict[str, Any]], name: str) -> list[dict[str, Any]]:
+    """The pairs that hold controller ``name``, with it as ``a`` and ``a_loses`` the share where the other wins."""
+    out = []
+    for p in pairs:
+        if not p["cases"] or name not in (p["a"], p["b"]):
+            continue
+        if p["a"] == name:
+            out.append({**p, "a_loses": p["b_wins"]})
+        else:
+            out.append({**p, "a": name, "b": p["a"], "a_wins": p["b_wins"], "a_loses": p["a_wins"]})
+    return out
+
+
 def _fmt(x: float | None, spec: str = ".3f") -> str:
     return "" if x is None else format(x, spec)
 
@@ -175,5 +197,13 @@ def summary_markdown(summary: dict[str, Any], command: str | None = None) -> str
                         f"| {p['a']} | {p['b']} | {p['cases']} | {_fmt(p['a_wins'], '.1%')} | {_fmt(p['b_wins'], '.1%')} | "
                         f"{_fmt(p['ties'], '.1%')} |"
                     )
+            for p in s["pairs"]:
+                if {p["a"], p["b"]} == {"low", "fixed"} and p.get("a_tracks_wheels_better") is not None:
+                    adaptive = p["a_tracks_wheels_better"] if p["a"] == "low" else 1.0 - p["a_tracks_wheels_better"]
+                    lines += ["", f"The adaptive low level (low) tracks its wheel speeds better (lower RMS) than the fixed PID "
+                              f"(fixed) on {adaptive:.1%} of the {p['cases']} cases."]
+            words = [share_worse(p["a"], p["b"], p["a_loses"], p["a_wins"], p["cases"], 100 * WIN_MARGIN) for p in _oriented(s["pairs"], "combined")]
+            if words:
+                lines += [""] + words
         lines.append("")
     return "\n".join(lines)

@@ -42,16 +42,15 @@ class NmpcSettings:
     v_min : lowest speed the NMPC may plan (m/s; slightly negative lets it settle at the goal)
     sideslip : predict the tyres' sideslip near the friction limit (see :func:`.ocp.sideslip_velocity`)
     belief_stage : the stages before it (0.3 s by default) keep the nominal floor's friction circle (or the
-        belief's where it is higher) on straights, and also on curves where the belief is a guess (past the
-        last slip of a learnt patch, :meth:`.friction_belief.FrictionBelief.guessing`). The robot cannot
-        change what the next few tenths of a second ask of the floor. On a straight they ask for
-        longitudinal force only, and where the floor gives less the tyres saturate at its true limit
-        whatever the plan says: braking for the nominal floor takes all the floor has, while a plan that
-        cut the force to the belief (which underestimates) brakes less than it could. On a curve braking
-        and cornering share the friction circle, and a split planned for more friction than the floor
-        has slides wide: there the belief's circle holds wherever it rests on evidence. The belief
-        shapes the rest of the horizon everywhere: the speed shed before what lies ahead. 0 applies the
-        belief everywhere
+        belief's where it is higher). The robot cannot change what the next few tenths of a second ask of
+        the floor, and where the floor gives less than they ask the tyres saturate at its true limit
+        whatever the plan says: asking there for the force that holds the path takes what the floor has,
+        while a plan that cut that force down to the belief (which underestimates: one wheel saturated,
+        the castor's share, the caution of :class:`.friction_belief.BeliefSettings`) gives the path up
+        for nothing. The belief shapes the rest of the horizon: the speed shed before what lies ahead. 0
+        applies the belief everywhere. Measured on the sweep's training scenarios (ice-on-curves
+        1012-1059): with 4, combined was never worse than nmpc by more than 2 cm (9 of 48 with the
+        belief's circle kept on curves, 10 of 48 with 8 stages gated so)
     slip_compensation : give the low level the wheel speeds that include the longitudinal slip the planned
         forces need (brush model at the belief), not the rolling ones
     rti_max_iterations : Gauss-Newton iterations per RTI step at most: more than one only while the new

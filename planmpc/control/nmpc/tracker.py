@@ -252,9 +252,7 @@ class NmpcTracker:
         traj = self.plan_trajectory
         return float(traj.duration - traj.time_at_s(self.s))
 
-    def update(
-        self, t: float, est: BodyEstimate, mu_along: MuAlong, props: MassProperties, resync: bool = False, guessing: bool = False
-    ) -> None:
+    def update(self, t: float, est: BodyEstimate, mu_along: MuAlong, props: MassProperties, resync: bool = False) -> None:
         """Solve if one is due at time ``t`` (s).
 
         The initial state is the estimated pose with the *commanded* speed and
@@ -273,10 +271,6 @@ class NmpcTracker:
             Mass properties with the loads on board.
         resync
             Start from the estimated velocities instead of the commanded ones.
-        guessing
-            The belief at the robot rests on no evidence of its own (a learnt patch's relaxation past its
-            last slip): the stages before ``belief_stage`` then keep the nominal floor's friction circle
-            on curves too, not only on straights (see :attr:`.settings.NmpcSettings.belief_stage`).
         """
         if t + 1e-12 < self.t_next:
             return
@@ -309,16 +303,10 @@ class NmpcTracker:
         guess = self.ocp.shifted(last) if last is not None else self._guess(x0, pref.s, pref.v, pref.a, pref.alpha)
         s_stages = guess[self.ocp.ix[:-1, 0]]
         mu = np.asarray(mu_along(s_stages), dtype=float)
-        # The stages before belief_stage ask for the force that holds the path where the belief is a guess,
-        # or where the path is straight (see NmpcSettings.belief_stage).
+        # The stages before belief_stage ask for the force that holds the path (see NmpcSettings.belief_stage).
         mu_plan = mu.copy()
         k_near = cfg.belief_stage
-        if k_near > 0:
-            near = np.maximum(mu_plan[:k_near], self.problem.surface.mu)
-            if not guessing:
-                kappa = np.asarray(path.at(np.clip(s_stages[:k_near], 0.0, path.length)).curvature)
-                near = np.where(np.abs(kappa) < 1e-9, near, mu_plan[:k_near])
-            mu_plan[:k_near] = near
+        mu_plan[:k_near] = np.maximum(mu_plan[:k_near], self.problem.surface.mu)
         p = self.ocp.layout.pack(
             {
                 "mu": mu_plan,
