@@ -92,3 +92,14 @@ def slip_for_force(fx: Any, fy: Any, n: Any, mu: Any, slip_stiffness: float, use
     with np.errstate(invalid="ignore", divide="ignore"):
         scale = np.where(mag > 0, size / np.where(mag > 0, mag, 1.0), 0.0)
     return fx * scale, fy * scale
+
+
+def rim_speed(ground: Any, slip: Any) -> Any:
+    """The rim speed (m/s) that gives longitudinal slip ``slip`` (-) at contact speed ``ground`` (m/s), numpy.
+
+    The slip is ``(omega R - u) / max(|omega R|, |u|)`` (the plant's definition): driving (slip along the
+    motion) the rim runs ahead, ``u / (1 - |s|)``; braking it lags, ``u (1 - |s|)``.
+    """
+    ground, slip = np.asarray(ground, dtype=float), np.asarray(slip, dtype=float)
+    drive = (slip >= 0) == (ground >= 0)
+    return np.where(drive, ground / np.maximum(1.0 - np.abs(slip), 1e-3), ground * (1.0 - np.abs(slip)))

@@ -199,11 +199,11 @@ def test_wheel_plan_is_piecewise_linear():
 @pytest.mark.parametrize("ground", [1.2, -0.8, 0.05])
 @pytest.mark.parametrize("slip", [0.0, 0.03, -0.03, 0.2, -0.2])
 def test_rim_speed_gives_the_slip_the_plant_defines(ground, slip):
-    from planmpc.control.nmpc.tracker import rim_speed
+    from planmpc.tyre_law import rim_speed
 
     # the plant's steady slip: (omega R - u) / max(|omega R|, |u|), along the motion when driving
     slip_along = slip if ground > 0 else -slip
-    rim = rim_speed(ground, slip_along)
+    rim = float(rim_speed(ground, slip_along))
     assert (rim - ground) / max(abs(rim), abs(ground)) == pytest.approx(slip_along, abs=1e-12)
 
 

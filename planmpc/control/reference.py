@@ -41,7 +41,7 @@ from ..body import MassProperties
 from ..planning.trajectory import Trajectory, TrajectorySample
 from ..quasistatic import body_contact_forces, wheel_forces
 from ..robot import Robot
-from ..tyre_law import slip_for_force
+from ..tyre_law import rim_speed, slip_for_force
 
 FloatArray = NDArray[np.float64]
 SpeedsFn = Callable[[TrajectorySample, float], tuple[FloatArray, FloatArray]]
@@ -123,11 +123,7 @@ def slip_compensated_speeds(robot: Robot, props: MassProperties, mu: float, prop
         uw = (v + r * half, v - r * half)
         out = []
         for u, sx in zip(uw, (sxr, sxl)):
-            # s = (omega R - u) / max(|omega R|, |u|): driving omega R = u / (1 - s), braking omega R = u (1 + s).
-            drive = (sx >= 0) == (u >= 0)
-            with np.errstate(divide="ignore"):
-                rim = np.where(drive, u / np.maximum(1.0 - np.abs(sx), 1e-3), u * (1.0 - np.abs(sx)))
-            out.append(rim / rw)
+            out.append(rim_speed(u, sx) / rw)
         return out[0], out[1]
 
     return speeds

@@ -38,6 +38,7 @@ from ...body import MassProperties
 from ...planning.trajectory import Trajectory
 from ...problem import Problem
 from ... import tyre_law
+from ...tyre_law import rim_speed
 from ...quasistatic import GRAVITY, body_contact_forces
 from ...sim.tracker import PathTracker
 from ..estimator import BodyEstimate
@@ -64,17 +65,6 @@ END_OVERRUN = 0.05
 
 #: Friction use at which the slip feedforward stops growing (the brush model's inverse diverges at 1).
 SLIP_USE_CAP = 0.95
-
-
-def rim_speed(ground: float, slip: float) -> float:
-    """The rim speed (m/s) that gives longitudinal slip ``slip`` (-) at contact speed ``ground`` (m/s).
-
-    The slip is ``(omega R - u) / max(|omega R|, |u|)``: driving (slip along the motion) the rim runs
-    ahead, ``u / (1 - |s|)``; braking it lags, ``u (1 - |s|)``.
-    """
-    if (slip >= 0.0) == (ground >= 0.0):
-        return ground / max(1.0 - abs(slip), 1e-3)
-    return ground * (1.0 - abs(slip))
 
 
 #: Fallback re-timing: (s, v) -> trajectory on the full path, or None.
@@ -427,7 +417,7 @@ class NmpcTracker:
         ur, ul = v + omega * half, v - omega * half
         if plan.slip_r is not None and plan.slip_l is not None:
             k = plan.stage(t)
-            ur, ul = rim_speed(ur, float(plan.slip_r[k])), rim_speed(ul, float(plan.slip_l[k]))
+            ur, ul = float(rim_speed(ur, plan.slip_r[k])), float(rim_speed(ul, plan.slip_l[k]))
         wr = ur / robot.wheel_radius
         wl = ul / robot.wheel_radius
         lim = self._wheel_max

@@ -1,0 +1,85 @@
+"""Every mechanism of the combined controller has a closed-loop bound that fails without it.
+
+The cases are the bundled experiment problems and three generated scenarios
+of the training range (family indices 1000 and up; the sweep reports 0-199).
+Each bound sits between the shipped controller's error and the error of the
+controller with one mechanism removed (measured with the ``slip_overrides``,
+``replan``, ``nmpc_settings`` and ``belief_settings`` options of
+:func:`planmpc.control.registry.build_controller`), so the test of each
+removal below fails if the mechanism stops mattering, and the case test fails
+if the shipped controller loses what the mechanism gives.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from functools import lru_cache
+
+import pytest
+
+from planmpc.control.friction_belief import BeliefSettings
+from planmpc.control.nmpc.settings import NmpcSettings
+from planmpc.loader import load_problem
+from planmpc.problem import Problem
+from planmpc.scenarios.family import load_family
+from planmpc.sim.result import SimResult
+from planmpc.sim.simulator import simulate
+
+#: Case -> bound (m) on combined's max error, seed 0. Measured: paper-course 0.084, icy-arcs 0.030,
+#: ice-on-curves-1001 0.230, ice-on-curves-1003 0.098, wet-braking-zones-1000 0.023.
+BOUNDS = {
+    "paper-course": 0.095,
+    "icy-arcs": 0.06,
+    "ice-on-curves-1001": 0.24,
+    "ice-on-curves-1003": 0.12,
+    "wet-braking-zones-1000": 0.03,
+}
+
+#: Mechanism -> (case whose bound it holds, the options that remove it). Measured without it:
+REMOVALS = {
+    "slip-growth window test": ("icy-arcs", {"slip_overrides": {"window_floor": 1e9}}),  # 0.162
+    "lateral-acceleration residual test": ("ice-on-curves-1001", {"slip_overrides": {"residual_floor": 1e9}}),  # 0.258
+    "replanning": ("icy-arcs", {"replan": False}),  # 0.266
+    "the belief's caution": ("icy-arcs", {"belief_settings": BeliefSettings(caution=0.0)}),  # 0.577
+    "the NMPC's friction rows": ("icy-arcs", {"nmpc_settings": NmpcSettings(mu_margin=100.0)}),  # 0.733
+    "the NMPC's sideslip prediction": ("wet-braking-zones-1000", {"nmpc_settings": NmpcSettings(sideslip=False)}),  # 0.035
+    "slip-compensated wheel references": ("ice-on-curves-1003", {"nmpc_settings": NmpcSettings(slip_compensation=False)}),  # 0.143
+    "nominal friction in the first stages": ("wet-braking-zones-1000", {"nmpc_settings": NmpcSettings(belief_stage=0)}),  # 0.035
+}
+
+
+@lru_cache(maxsize=None)
+def case(name: str) -> Problem:
+    """A bundled problem, or a generated scenario ``<family>-<index>``."""
+    if name in ("paper-course", "icy-arcs"):
+        return load_problem(name)
+    family, index = name.rsplit("-", 1)
+    return load_family(family).scenario(int(index)).problem
+
+
+@lru_cache(maxsize=None)
+def run(name: str, removal: str | None = None) -> SimResult:
+    options = dict(REMOVALS[removal][1]) if removal else {}
+    return simulate(case(name), "combined", seed=0, controller_options=options)
+
+
+@pytest.mark.parametrize("name", sorted(BOUNDS))
+def test_combined_holds_its_bound(name):
+    r = run(name)
+    assert r.completed, r.message
+    assert r.error_max < BOUNDS[name], f"{name}: {r.error_max:.3f} m"
+    assert r.mpc.failures == 0 or r.mpc.fallbacks == 0
+
+
+@pytest.mark.parametrize("mechanism", sorted(REMOVALS))
+def test_without_the_mechanism_the_bound_fails(mechanism):
+    name = REMOVALS[mechanism][0]
+    r = run(name, mechanism)
+    assert not r.completed or r.error_max >= BOUNDS[name], f"{name} without {mechanism}: {r.error_max:.3f} m"
+
+
+def test_a_belief_that_never_forgets_does_not_finish():
+    # no fixed memory: a patch's belief kept for 100 m drives the rest of the course as ice, and too slowly
+    r = simulate(case("paper-course"), "combined", seed=0, controller_options={"belief_settings": BeliefSettings(relaxation_length=100.0)})
+    assert not r.completed and r.status.value == "timeout"
+    assert dataclasses.replace(BeliefSettings(), relaxation_length=3.0) == BeliefSettings()  # the shipped default
