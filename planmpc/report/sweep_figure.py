@@ -107,11 +107,12 @@ def plot_excess(records: Sequence[dict[str, Any]], controllers: Sequence[str], f
             ax.set_ylabel(f"{c}: max error - bound (m)")
         row[0].set_xlabel("patch start relative to its curve's entry (m; < 0 before the curve)")
         row[1].set_xlabel("patch mu (-)")
-        row[0].set_title(f"{family}, {c}: excess over the bound by patch position (colour: mu)")
-        row[1].set_title(f"{family}, {c}: excess by patch mu (colour: placement)")
+        row[0].set_title(f"{c}: by patch position (colour: patch mu)", fontsize=10)
+        row[1].set_title(f"{c}: by patch mu (colour: placement)", fontsize=10)
         row[1].legend(loc="upper right", fontsize=7)
     if scatter is not None:
-        fig.colorbar(scatter, ax=axes[:, 0].tolist(), label="patch mu (-)", shrink=0.8)
+        fig.colorbar(scatter, ax=axes.ravel().tolist(), label="patch mu (-)", shrink=0.8, location="right")
+    fig.suptitle(f"{family}: max error over the clairvoyant bound")
     return style.save(fig, file)
 
 
