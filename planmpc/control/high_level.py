@@ -1,33 +1,30 @@
-"""The high level on top of the adaptive low level: NMPC path following with a friction belief.
+"""The high level on top of the adaptive low level: NMPC path tracking, with or without friction awareness.
 
-One class, four controllers (:mod:`.registry`), which differ only in what
-they believe of the floor (:mod:`.friction_belief`):
+Two controllers share this class:
 
-- ``combined``: slip is detected from the encoders against the
-  wheel-independent body estimate (:mod:`.slip`); the belief is learned from
-  slip and grip (:class:`~.friction_belief.FrictionBelief`);
-- ``nmpc``: the nominal floor everywhere, no slip detection: the ablation that
-  shows what friction awareness adds;
-- ``perfect-detection``: handed each patch's true mu the instant a wheel
-  touches it: isolates the detection delay from the reaction;
-- ``clairvoyant``: the whole floor known from the start (and its first plan
-  made on it): an upper reference.
+- ``nmpc`` (``friction_aware=False``): the NMPC follows the planned trajectory
+  with position feedback from the body estimate, its friction circles at the
+  floor's nominal mu, and hands wheel-speed references to the adaptive PIDs.
+  No slip detection: the ablation that shows what friction awareness adds.
+- ``combined`` (``friction_aware=True``): everything. Slip is detected from the
+  encoders against the wheel-independent body estimate, each slip event
+  teaches a friction map along the path, the NMPC's friction circles use that
+  map stage by stage, and every time the map changes the rest of the path is
+  re-timed by the planner at the learned friction and handed to the NMPC as
+  its reference. Ahead of the last slip the map returns to the nominal mu
+  (:mod:`.slip`), and so does the speed.
 
 Per control period (the low level's rate): update the body estimate with the
-IMU and the pose; detect slip and update the belief; whenever the belief
-changes, re-time the rest of the path on it (the velocity plan the NMPC
-prefers; planned at the NMPC's own friction margin, so that it asks for no
-more than the NMPC allows); solve the NMPC when due (every
-``NmpcSettings.dt``), its friction circles at the belief stage by stage; read
-wheel-speed references off its plan at the middle of the last and of the
-next period (the encoders measure period means); step both adaptive PIDs.
+IMU and the pose; detect slip and learn friction; solve the NMPC when due
+(every ``NmpcSettings.dt``); read wheel-speed references off its plan at the
+middle of the last and of the next period (the encoders measure period means);
+step both adaptive PIDs.
 """
 
 from __future__ import annotations
 
 import math
-from enum import IntEnum
-from typing import Protocol
+from typing import TYPE_CHECKING, Callable, Protocol
 
 import numpy as np
 from numpy.typing import NDArray
@@ -35,71 +32,56 @@ from numpy.typing import NDArray
 from ..planning.replan import Planner, replan
 from ..planning.trajectory import Trajectory
 from ..problem import Problem
-from ..sim.tracker import PathTracker
 from .adaptive_pid import AdaptationSettings, AdaptiveWheelPid
-from .base import DriverLimits, MpcStats, SensorReadingLike, sanitize_voltage
+from .base import DriverLimits, SensorReadingLike, sanitize_voltage
 from .estimator import BodyEstimator, EstimatorNoise, ImuPoseReading
-from .friction_belief import FrictionBeliefLike
 from .nmpc.ocp import Ocp
 from .nmpc.settings import NmpcSettings, SolveMode
 from .nmpc.tracker import NmpcTracker
-from .slip import SlipDetector
+from .slip import FrictionEstimator, FrictionSettings, SlipDetector, SlipSettings
 from .wheel_model import PoleDesign, WheelModel
 
+if TYPE_CHECKING:
+    from ..sim.result import MpcStats
+
 FloatArray = NDArray[np.float64]
+
+#: Time (s) past the end of its reference after which a controller at the goal has finished.
+REFERENCE_GRACE = 0.5
 
 
 class Reading(SensorReadingLike, ImuPoseReading, Protocol):
     """What the high level reads each period: encoders, IMU and (sometimes) the pose."""
 
 
-class Telemetry(IntEnum):
-    """The high level's telemetry columns (logged by the simulator as ``ctrl_<name>``)."""
-
-    REF_R = 0  # wheel-speed reference, right (rad/s)
-    REF_L = 1  # ... left
-    MU_EST = 2  # the belief at the robot's progress (-)
-    SLIPPING = 3  # the detector's verdict (0/1)
-    S_EST = 4  # the NMPC's progress (m)
-    U_EST = 5  # estimated forward speed (m/s)
-    V_EST = 6  # estimated lateral speed (m/s)
-    KAPPA_R = 7  # detector's slip ratio, right (-)
-    KAPPA_L = 8  # ... left
-    REPLANS = 9  # re-timings so far
-    MU_STD = 10  # the belief's standard deviation at the robot (-), 0 where it has none
-    V_CMD = 11  # commanded speed (m/s)
-
-
 class HighLevelController:
-    """NMPC + adaptive wheel PIDs, with a friction belief (and slip detection when it learns).
+    """NMPC + adaptive wheel PIDs (+ slip detection, friction map and replanning when friction-aware).
 
     Parameters
     ----------
     problem
         The problem (the nominal robot, path, loads; the floor's nominal mu).
     trajectory
-        The initial velocity plan (on the full path).
+        The initial reference (on the full path).
     period
         Control period of the low level (s).
     horizon
         Time limit of the run (s).
-    belief
-        What the controller believes of the floor (see :mod:`.friction_belief`).
-    detector
-        The slip detector feeding a learned belief; None for beliefs that need none.
+    friction_aware
+        The combined controller (True) or the NMPC ablation (False).
     planner
-        Re-timing of the rest of the path (the optimal planner) for belief changes and fallbacks.
+        Re-timing of the rest of the path (the optimal planner) for replanning and fallbacks.
     mode
         NMPC solution mode: real-time iteration (default) or converged.
-    settings
-        NMPC design values.
+    settings, slip_settings, friction_settings
+        Design values.
     ocp
         A prebuilt OCP for ``settings`` (building takes a fraction of a second).
     name
         Name reported by the simulator.
     """
 
-    telemetry_names = tuple(m.name.lower() for m in Telemetry)
+    telemetry_names = ("ref_r", "ref_l", "mu_est", "slipping", "s_est", "u_est", "v_est", "kappa_r", "kappa_l", "replans")
 
     def __init__(
         self,
@@ -108,11 +90,12 @@ class HighLevelController:
         period: float,
         horizon: float,
         *,
-        belief: FrictionBeliefLike,
-        detector: SlipDetector | None = None,
+        friction_aware: bool,
         planner: Planner | None = None,
         mode: SolveMode = SolveMode.RTI,
         settings: NmpcSettings = NmpcSettings(),
+        slip_settings: SlipSettings | None = None,
+        friction_settings: FrictionSettings = FrictionSettings(),
         ocp: Ocp | None = None,
         name: str = "combined",
     ) -> None:
@@ -120,16 +103,17 @@ class HighLevelController:
         self.problem = problem
         self.period = period
         self.horizon = horizon
+        self.friction_aware = friction_aware
         self.planner = planner
-        self.belief = belief
-        self.detector = detector
-        self.settings = settings
         robot = problem.robot
         sensors = problem.sensors
         start = problem.path.start
         noise = EstimatorNoise(sensors.pose_noise, sensors.heading_noise, sensors.gyro_noise, sensors.accel_noise)
         self.estimator = BodyEstimator((start.x, start.y, start.heading), period, noise, (problem.v_start, 0.0))
-        self._version = belief.version
+        self.mu_nominal = problem.surface.mu
+        self.slip = SlipDetector(robot, slip_settings or SlipSettings.for_problem(problem, period))
+        self.friction = FrictionEstimator(robot, self.mu_nominal, friction_settings)
+        self._version = 0
         self.replans = 0
         self.tracker = NmpcTracker(
             problem, trajectory, settings, mode, fallback=self._retime if planner is not None else None, ocp=ocp
@@ -139,66 +123,61 @@ class HighLevelController:
         self.wheels = tuple(AdaptiveWheelPid(nominal, PoleDesign(), period, limits, AdaptationSettings()) for _ in range(2))
         self._vmax = limits.voltage_max
         self._s_reached = 0.0
-        self._half = 0.5 * robot.track
-        self._wheel_trackers = (PathTracker(problem.path, 0.5, 1.0), PathTracker(problem.path, 0.5, 1.0))
-        self._wheel_s = [0.0, 0.0]
-        self.telemetry = np.zeros(len(Telemetry))
+        self.telemetry = np.zeros(len(self.telemetry_names))
         self._t = 0.0
 
-    # -- the belief and re-timing ---------------------------------------------
+    # -- friction map and replanning ------------------------------------------
+    def _mu_along(self) -> Callable[[FloatArray], FloatArray]:
+        if self.friction_aware:
+            return self.friction.mu_along
+        mu = self.mu_nominal
+        return lambda s: np.full(np.shape(s), mu)
+
     def _retime(self, s: float, v: float) -> Trajectory | None:
-        """The rest of the path re-timed on the belief, at the NMPC's friction margin."""
+        """The rest of the path re-timed at the friction map (the nominal floor when not aware)."""
         if self.planner is None:
             return None
+        surface = self.friction.surface() if self.friction_aware else None
         self.replans += 1
-        return replan(self.problem, s, v, self.planner, self.belief.surface().scaled(self.settings.mu_margin))
+        return replan(self.problem, s, v, self.planner, surface)
 
     @property
     def mu_estimate(self) -> float | None:
-        """The belief at the robot's position (None for the friction-blind ablation, which estimates nothing)."""
-        return self.belief.mu_at(self.tracker.s) if self.belief.estimates else None
+        """The friction estimate at the robot's position (None for the ablation, which has none)."""
+        return self.friction.mu_at(self.tracker.s) if self.friction_aware else None
 
-    def mpc_stats(self) -> MpcStats:
+    def mpc_stats(self) -> "MpcStats":
         """The NMPC's solve statistics for the simulation result."""
+        from ..sim.result import MpcStats
+
         return MpcStats(**self.tracker.stats.summary())
 
     @property
     def finished(self) -> bool:
-        """True once the robot has reached the end of the path (the simulator also waits for it to be at rest)."""
-        return self.tracker.at_goal or self._t > self.horizon
-
-    def _wheel_progress(self, x: float, y: float, heading: float) -> tuple[float, float]:
-        c, sn = math.cos(heading), math.sin(heading)
-        h = self._half
-        right, left = self._wheel_trackers
-        self._wheel_s[0], _ = right.project(x + h * sn, y - h * c, self._wheel_s[0])
-        self._wheel_s[1], _ = left.project(x - h * sn, y + h * c, self._wheel_s[1])
-        return self._wheel_s[0], self._wheel_s[1]
+        """True once the robot has reached the end of the path and its reference has ended."""
+        done = self.tracker.at_goal and self._t > self.tracker.reference_end + REFERENCE_GRACE
+        return done or self._t > self.horizon
 
     def step(self, reading: Reading) -> tuple[float, float]:
         """Voltages (V, right then left) for the next control period."""
         t = reading.t
         self._t = t
         est = self.estimator.update(reading)
-        s = self.tracker.s
-        self._s_reached = max(self._s_reached, s)
+        self._s_reached = max(self._s_reached, self.tracker.s)
         props = self.problem.mass_properties_at(self._s_reached)
         tel = self.telemetry
-        belief = self.belief
-        slipping = saturated = False
-        if self.detector is not None:
-            state = self.detector.update(reading.omega_r, reading.omega_l, est, props, belief.mu_at(s))
-            slipping, saturated = state.slipping, state.excess > 1.0
-            tel[Telemetry.KAPPA_R], tel[Telemetry.KAPPA_L] = state.kappa_r, state.kappa_l
+        if self.friction_aware:
+            state = self.slip.update(reading.omega_r, reading.omega_l, est, props, self.friction.mu_at(self.tracker.s))
+            self.friction.update(self.tracker.s, state.slipping, est, props, self.period)
+            if self.friction.version != self._version and self.planner is not None:
+                self._version = self.friction.version
+                new = self._retime(self.tracker.s, max(est.u, 0.0))
+                if new is not None:
+                    self.tracker.set_reference(new, t)
+            tel[2], tel[3], tel[7], tel[8] = self.friction.mu_at(self.tracker.s), float(state.slipping), state.kappa_r, state.kappa_l
         else:
-            tel[Telemetry.KAPPA_R] = tel[Telemetry.KAPPA_L] = math.nan
-        belief.update(s, self._wheel_progress(est.x, est.y, est.heading), slipping, est, props, saturated)
-        if belief.version != self._version and self.planner is not None:
-            self._version = belief.version
-            new = self._retime(s, max(est.u, 0.0))
-            if new is not None:
-                self.tracker.set_plan(new)
-        self.tracker.update(t, est, belief.mu_along, props)
+            tel[2], tel[3], tel[7], tel[8] = math.nan, 0.0, math.nan, math.nan
+        self.tracker.update(t, est, self._mu_along(), props)
         half = 0.5 * self.period
         r_now = self.tracker.wheel_speeds(t - half)
         r_next = self.tracker.wheel_speeds(t + half)
@@ -206,12 +185,5 @@ class HighLevelController:
         vmax = self._vmax
         v_r = sanitize_voltage(right.step(r_now[0], r_next[0], reading.omega_r), -vmax, vmax)
         v_l = sanitize_voltage(left.step(r_now[1], r_next[1], reading.omega_l), -vmax, vmax)
-        s = self.tracker.s
-        tel[Telemetry.REF_R], tel[Telemetry.REF_L] = r_now
-        tel[Telemetry.MU_EST] = belief.mu_at(s) if belief.estimates else math.nan
-        tel[Telemetry.MU_STD] = getattr(belief, "std_at", lambda _: 0.0)(s)
-        tel[Telemetry.SLIPPING] = float(slipping)
-        tel[Telemetry.S_EST], tel[Telemetry.U_EST], tel[Telemetry.V_EST] = s, est.u, est.v
-        tel[Telemetry.REPLANS] = self.replans
-        tel[Telemetry.V_CMD] = self.tracker.plan.at(t)[0] if self.tracker.plan is not None else 0.0
+        tel[0], tel[1], tel[4], tel[5], tel[6], tel[9] = r_now[0], r_now[1], self.tracker.s, est.u, est.v, self.replans
         return v_r, v_l

@@ -41,7 +41,6 @@ from ..body import MassProperties
 from ..planning.trajectory import Trajectory, TrajectorySample
 from ..quasistatic import wheel_forces
 from ..robot import Robot
-from ..tyre_law import slip_for_force
 
 FloatArray = NDArray[np.float64]
 SpeedsFn = Callable[[TrajectorySample, float], tuple[FloatArray, FloatArray]]
@@ -57,12 +56,21 @@ def kinematic_speeds(sample: TrajectorySample, dt: float) -> tuple[FloatArray, F
     return sample.omega_r, sample.omega_l
 
 
-def brush_slip(fx: ArrayLike, fy: ArrayLike, n: ArrayLike, mu: float, slip_stiffness: float) -> tuple[FloatArray, FloatArray]:
-    """Slip (-) that makes the brush model produce force (fx, fy) (N) under load n (N), the use capped at :data:`USE_CAP`.
+def brush_slip(fx: ArrayLike, fy: ArrayLike, n: ArrayLike, mu: float, theta: float) -> tuple[FloatArray, FloatArray]:
+    """Slip (-) that makes the isotropic brush model produce force (fx, fy) (N) under load n (N).
 
-    :func:`planmpc.tyre_law.slip_for_force`; ``slip_stiffness`` is k, the slip stiffness per unit load.
+    ``theta = k / (3 mu)`` with k the slip stiffness per unit load; the use
+    |F| / (mu n) is capped at :data:`USE_CAP` (the inverse diverges at 1).
     """
-    return slip_for_force(fx, fy, n, mu, slip_stiffness, USE_CAP)
+    fx, fy, n = np.asarray(fx, dtype=float), np.asarray(fy, dtype=float), np.asarray(n, dtype=float)
+    mag = np.hypot(fx, fy)
+    cap = mu * np.maximum(n, 1e-9)
+    use = np.minimum(mag / cap, USE_CAP)
+    x = 1.0 - np.cbrt(1.0 - use)
+    size = x / theta
+    with np.errstate(invalid="ignore", divide="ignore"):
+        scale = np.where(mag > 0, size / np.where(mag > 0, mag, 1.0), 0.0)
+    return fx * scale, fy * scale
 
 
 def slip_compensated_speeds(robot: Robot, props: MassProperties, mu: float) -> SpeedsFn:
@@ -78,7 +86,7 @@ def slip_compensated_speeds(robot: Robot, props: MassProperties, mu: float) -> S
         The floor friction the controller assumes.
     """
     tyre = robot.tyre
-    k = tyre.slip_stiffness
+    theta = tyre.slip_stiffness / (3.0 * mu)
     half = 0.5 * robot.track
     rw = robot.wheel_radius
     floor = tyre.speed_floor
@@ -99,13 +107,13 @@ def slip_compensated_speeds(robot: Robot, props: MassProperties, mu: float) -> S
             lo, hi = np.zeros(turning.size), np.ones(turning.size)
             for _ in range(12):  # bisection on the right wheel's share, to 2.4e-4 of the lateral force
                 mid = 0.5 * (lo + hi)
-                _, syr = brush_slip(fxr, mid * fyt, nr, mu, k)
-                _, syl = brush_slip(fxl, (1.0 - mid) * fyt, nl, mu, k)
+                _, syr = brush_slip(fxr, mid * fyt, nr, mu, theta)
+                _, syl = brush_slip(fxl, (1.0 - mid) * fyt, nl, mu, theta)
                 more = sign * (syr * vr - syl * vl) < 0
                 lo, hi = np.where(more, mid, lo), np.where(more, hi, mid)
             lam[turning] = 0.5 * (lo + hi)
-        sxr, syr = brush_slip(f.fx_r, lam * fy, f.n_r, mu, k)
-        sxl, _ = brush_slip(f.fx_l, (1.0 - lam) * fy, f.n_l, mu, k)
+        sxr, syr = brush_slip(f.fx_r, lam * fy, f.n_r, mu, theta)
+        sxl, _ = brush_slip(f.fx_l, (1.0 - lam) * fy, f.n_l, mu, theta)
         # The axle slides sideways at v_lat = -s_y V_ref: lead the heading by the sideslip angle so that
         # the reference point's velocity, not its heading, follows the path tangent.
         v_lat = -syr * vref[0]

@@ -14,11 +14,10 @@ from ..planning.heuristic import plan_heuristic
 from ..planning.result import VelocityPlan
 from ..planning.trajectory import Trajectory
 from ..problem import Problem
-from ..surface import Surface
 from .base import Controller
 from .low_level import LowLevelController, LowLevelDesign
 
-ControllerName = Literal["low", "fixed", "nmpc", "combined", "perfect-detection", "clairvoyant"]
+ControllerName = Literal["low", "fixed", "nmpc", "combined"]
 Builder = Callable[..., Controller]  # (problem, trajectory, period, horizon, **options) -> controller
 
 
@@ -49,78 +48,39 @@ def replan_planner(problem: Problem) -> VelocityPlan:
 
 
 def nominal_floor_plan(problem: Problem) -> VelocityPlan:
-    """The plan the high level starts from: the optimal profile on the floor it expects (the nominal mu, no
-    patches: it cannot know them), at the NMPC's friction margin (it asks for no more than the NMPC allows)."""
-    return replan_planner(dataclasses.replace(problem, surface=_margin(Surface(problem.surface.mu))))
+    """The optimal profile on the floor the robot expects: the nominal mu, no patches (it cannot know them)."""
+    from ..surface import Surface
+
+    return replan_planner(dataclasses.replace(problem, surface=Surface(problem.surface.mu)))
 
 
-def true_floor_plan(problem: Problem) -> VelocityPlan:
-    """The clairvoyant controller's first plan: the optimal profile on the true floor, at the NMPC's margin."""
-    return replan_planner(dataclasses.replace(problem, surface=_margin(problem.surface)))
-
-
-def _margin(surface: Surface) -> Surface:
-    from .nmpc.settings import NmpcSettings
-
-    return surface.scaled(NmpcSettings().mu_margin)
-
-
-BeliefKind = Literal["learned", "nominal", "touch", "clairvoyant"]
-
-
-def _high(kind: BeliefKind, name: str) -> Builder:
+def _high(friction_aware: bool, name: str) -> Builder:
     def build(problem: Problem, trajectory: Trajectory, period: float, horizon: float, **options: object) -> Controller:
-        from . import friction_belief as fb
         from .high_level import HighLevelController
         from .nmpc.settings import SolveMode
-        from .slip import SlipDetector, SlipSettings
-
-        from .nmpc.settings import NmpcSettings
 
         mode = SolveMode(options.get("nmpc_mode", SolveMode.RTI))
-        settings = options.get("nmpc_settings") or NmpcSettings()
-        mu = problem.surface.mu
-        belief: fb.FrictionBeliefLike
-        detector = None
-        if kind == "learned":
-            belief = fb.FrictionBelief(problem.robot, mu, period, options.get("belief_settings") or fb.BeliefSettings())
-            detector = SlipDetector(problem.robot, SlipSettings.for_problem(problem, period))
-        elif kind == "nominal":
-            belief = fb.NominalBelief(mu)
-        elif kind == "touch":
-            belief = fb.TouchOracleBelief(problem.surface)
-        else:
-            belief = fb.ClairvoyantBelief(problem.surface)
         return HighLevelController(
-            problem, trajectory, period, horizon, belief=belief, detector=detector, planner=replan_planner, mode=mode,
-            settings=settings, name=name,  # type: ignore[arg-type]
+            problem, trajectory, period, horizon, friction_aware=friction_aware, planner=replan_planner, mode=mode, name=name
         )
 
     return build
 
 
-#: High-level controllers and the plan each starts from.
-_FIRST_PLAN = {"nmpc": nominal_floor_plan, "combined": nominal_floor_plan, "perfect-detection": nominal_floor_plan, "clairvoyant": true_floor_plan}
-
-
 def default_plan(name: str, problem: Problem) -> VelocityPlan:
-    """The plan a controller starts from unless told otherwise: the paper's heuristic for the low level,
-    the traction-aware optimum on the nominal floor for the high level (on the true floor for the clairvoyant one)."""
-    first = _FIRST_PLAN.get(name)
-    return first(problem) if first is not None else plan_heuristic(problem)
+    """The reference a controller follows unless told otherwise: the paper's heuristic for the low level,
+    the traction-aware optimum on the nominal floor for the high level."""
+    if name in ("nmpc", "combined"):
+        return nominal_floor_plan(problem)
+    return plan_heuristic(problem)
 
 
 #: name -> (builder, one-line description)
 CONTROLLERS: dict[str, tuple[Builder, str]] = {
     "low": (_low, "the paper's low level: self-tuning pole-placement PID per wheel on the heuristic profile, no position feedback"),
     "fixed": (_fixed, "the same wheel-speed loops with PID gains fixed for the nominal robot (for comparison)"),
-    "nmpc": (_high("nominal", "nmpc"), "path-following NMPC over the adaptive PIDs at the nominal mu, no slip detection (the ablation)"),
-    "combined": (_high("learned", "combined"), "NMPC + adaptive PIDs + slip detection and a friction belief learned from slip and grip"),
-    "perfect-detection": (
-        _high("touch", "perfect-detection"),
-        "combined handed each patch's true mu the instant a wheel touches it (isolates detection delay from reaction)",
-    ),
-    "clairvoyant": (_high("clairvoyant", "clairvoyant"), "combined knowing the whole floor from the start (an upper reference)"),
+    "nmpc": (_high(False, "nmpc"), "NMPC path tracking over the adaptive PIDs at the nominal mu, no slip detection"),
+    "combined": (_high(True, "combined"), "NMPC + adaptive PIDs + slip detection, friction map and replanning"),
 }
 CONTROLLER_NAMES: tuple[str, ...] = tuple(CONTROLLERS)
 
@@ -128,11 +88,7 @@ CONTROLLER_NAMES: tuple[str, ...] = tuple(CONTROLLERS)
 def build_controller(
     name: str, problem: Problem, trajectory: Trajectory, period: float, horizon: float, **options: object
 ) -> Controller:
-    """The controller called ``name``; ``options`` reach its builder.
-
-    The high level takes ``nmpc_mode`` (a :class:`~.nmpc.settings.SolveMode` value),
-    ``nmpc_settings`` (:class:`~.nmpc.settings.NmpcSettings`) and, for ``combined``,
-    ``belief_settings`` (:class:`~.friction_belief.BeliefSettings`).
+    """The controller called ``name``; ``options`` reach its builder (``nmpc_mode`` for the high level).
 
     Raises
     ------

@@ -1,4 +1,4 @@
-"""Slip detection for the high level: the wheels against the body estimate.
+"""Slip detection and friction estimation for the high level.
 
 Slip detection
 --------------
@@ -42,24 +42,44 @@ for the tyres' own lateral compliance.
 Hysteresis: ``on_count`` consecutive samples above a threshold switch the
 detector on, ``off_count`` samples below ``off_fraction`` of it switch it off.
 
-The friction belief that slip teaches is :mod:`.friction_belief`.
+Friction estimation
+-------------------
+While slipping, the tyres deliver their friction limit (the estimate is the
+peak of the smoothed reading over the slip event: lower readings mean the
+controller has backed off, not that the floor changed). The traction the two
+driven wheels deliver together is the body's mass times its CoG acceleration
+(accelerometer at the axle, moved to the CoG with the gyro's yaw rate and its
+filtered derivative); the normal load of the driven axle follows from the
+three-contact statics of :mod:`planmpc.quasistatic` at that acceleration. So
+``mu_obs = m |a_cog| / (N_r + N_l)`` (castor rolling resistance neglected;
+when only one wheel saturates this underestimates mu, the safe side).
+
+The estimate is a friction *map along the path*: a slip event at arc length s
+with mu_obs below the nominal floor creates (or updates) a patch from
+``s - behind`` to ``s_last + ahead``, where ``s_last`` is the last arc length
+at which slip was seen. Ahead of that, the floor is assumed nominal again: grip
+"returns" after ``ahead`` (4 m) without slip (slip again extends the patch).
+This matches what can be observed: without slip the traction only bounds mu
+from below, so only distance without slip, not a measurement, can restore it.
 """
 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import TYPE_CHECKING
 
 import numpy as np
-from numpy.typing import NDArray
+
+from numpy.typing import ArrayLike, NDArray
 
 from ..body import MassProperties
-from ..quasistatic import body_contact_forces
+from ..quasistatic import GRAVITY, body_contact_forces
 from ..robot import Robot
 
 if TYPE_CHECKING:
     from ..problem import Problem
+from ..surface import Patch, Surface
 from .estimator import BodyEstimate
 from .reference import brush_slip
 
@@ -198,11 +218,12 @@ class SlipDetector:
         # The IMU at the axle reads a_x = du/dt - v r: the axle point's forward acceleration is a_x + v r.
         r, rd = est.r, self._r_dot
         f = body_contact_forces(self.robot, props.mass, props.cog, props.yaw_inertia, est.u, r, est.ax + est.v * r, rd)
+        theta = s.slip_stiffness / (3.0 * mu)
         n_r, n_l = max(f.n_r, 1.0), max(f.n_l, 1.0)
         half = 0.5 * self.robot.track
         fy_r = f.fy * n_r / (n_r + n_l)
-        sxr, syr = brush_slip(f.fx_r, fy_r, n_r, mu, s.slip_stiffness)
-        sxl, _ = brush_slip(f.fx_l, f.fy - fy_r, n_l, mu, s.slip_stiffness)
+        sxr, syr = brush_slip(f.fx_r, fy_r, n_r, mu, theta)
+        sxl, _ = brush_slip(f.fx_l, f.fy - fy_r, n_l, mu, theta)
         ur, ul = abs(est.u + r * half), abs(est.u - r * half)
         return float(sxr) * ur, float(sxl) * ul, -float(syr) * abs(est.u)
 
@@ -292,3 +313,129 @@ class SlipDetector:
         elif self.slipping and self._below >= s.off_count:
             self.slipping = False
         return SlipState(self.slipping, kappas[0], kappas[1], slips[0], slips[1], est.v, excess)
+
+
+@dataclass(frozen=True)
+class FrictionSettings:
+    """Settings of :class:`FrictionEstimator`.
+
+    Attributes
+    ----------
+    behind, ahead : extent of a learned patch before the first and after the last slip (m)
+    learn_below : a slip event teaches a patch only when mu_obs is below this fraction of the nominal mu
+    settle_samples : samples of a slip event skipped before mu_obs counts (the tyres reach their peak)
+    smoothing : exponential smoothing factor of mu_obs within an event (0..1, per sample); the
+        estimate is the peak of the smoothed mu_obs over the event
+    mu_floor : lowest mu the estimator reports (-)
+    change_fraction : relative change of a patch's mu that counts as a new estimate (replanning)
+    """
+
+    behind: float = 0.3
+    ahead: float = 4.0
+    learn_below: float = 0.9
+    settle_samples: int = 2
+    smoothing: float = 0.15
+    mu_floor: float = 0.05
+    change_fraction: float = 0.1
+
+
+@dataclass
+class _LearnedPatch:
+    s_start: float
+    s_last: float
+    mu: float
+    s_announced: float  # s_last when the map was last announced as changed
+
+
+@dataclass
+class FrictionEstimator:
+    """A friction map along the path, learned from slip events.
+
+    Parameters
+    ----------
+    robot
+        Geometry (wheelbase) for the normal loads.
+    mu_nominal
+        The floor's nominal friction coefficient (the design value).
+    settings
+        Patch extent and filtering.
+    """
+
+    robot: Robot
+    mu_nominal: float
+    settings: FrictionSettings = field(default_factory=FrictionSettings)
+    version: int = 0  # grows whenever the map changes enough to replan
+    _patches: list[_LearnedPatch] = field(default_factory=list)
+    _event_samples: int = 0
+    _event_mu: float | None = None
+    _event_smooth: float | None = None
+    _prev_r: float | None = None
+    _r_dot: float = 0.0
+    last_obs: float | None = None
+
+    def traction_mu(self, est: BodyEstimate, props: MassProperties, period: float) -> float:
+        """mu needed for the traction the body shows now: m |a_cog| / (N_r + N_l)."""
+        if self._prev_r is not None:
+            raw = (est.r - self._prev_r) / period
+            self._r_dot += 0.2 * (raw - self._r_dot)
+        self._prev_r = est.r
+        xg, yg, h = props.cog
+        r, rd = est.r, self._r_dot
+        agx = est.ax - rd * yg - r * r * xg
+        agy = est.ay + rd * xg - r * r * yg
+        n_c = props.mass * (GRAVITY * xg - agx * h) / self.robot.wheelbase
+        n_axle = props.mass * GRAVITY - n_c
+        if n_axle <= 0:
+            return self.settings.mu_floor
+        return props.mass * math.hypot(agx, agy) / n_axle
+
+    def update(self, s: float, slipping: bool, est: BodyEstimate, props: MassProperties, period: float) -> None:
+        """One sample at arc length ``s`` (m) with the detector's verdict."""
+        mu_obs = self.traction_mu(est, props, period)
+        cfg = self.settings
+        if not slipping:
+            self._event_samples = 0
+            self._event_mu = self._event_smooth = None
+            return
+        self._event_samples += 1
+        if self._event_samples <= cfg.settle_samples:
+            return
+        mu_obs = max(mu_obs, cfg.mu_floor)
+        # The smoothed traction, and its peak over the event: while saturated the tyres deliver mu N;
+        # lower readings only mean that the demand dropped (the controller backed off).
+        self._event_smooth = mu_obs if self._event_smooth is None else self._event_smooth + cfg.smoothing * (mu_obs - self._event_smooth)
+        self._event_mu = self._event_smooth if self._event_mu is None else max(self._event_mu, self._event_smooth)
+        self.last_obs = self._event_mu
+        if self._event_mu >= cfg.learn_below * self.mu_nominal:
+            return
+        patch = self._patch_at(s)
+        if patch is None:
+            self._patches.append(_LearnedPatch(max(0.0, s - cfg.behind), s, self._event_mu, s))
+            self.version += 1
+            return
+        patch.s_last = max(patch.s_last, s)
+        # Announce (the controller replans) on a new mu, or once slip has pushed the patch far on.
+        if abs(self._event_mu - patch.mu) > cfg.change_fraction * patch.mu or patch.s_last - patch.s_announced > cfg.ahead / 2:
+            self.version += 1
+            patch.s_announced = patch.s_last
+        patch.mu = self._event_mu
+
+    def _patch_at(self, s: float) -> _LearnedPatch | None:
+        for p in reversed(self._patches):
+            if p.s_start <= s <= p.s_last + self.settings.ahead:
+                return p
+        return None
+
+    def mu_at(self, s: float) -> float:
+        """The estimated mu at arc length ``s`` (m)."""
+        p = self._patch_at(s)
+        return self.mu_nominal if p is None else p.mu
+
+    def mu_along(self, s: ArrayLike) -> FloatArray:
+        """The estimated mu at arc lengths ``s`` (m), vectorised."""
+        return self.surface().mu_at_s(s)
+
+    def surface(self) -> Surface:
+        """The learned friction map as a :class:`~planmpc.surface.Surface` (for the planner)."""
+        patches = tuple(Patch(p.s_start, p.s_last + self.settings.ahead, p.mu) for p in self._patches)
+        return Surface(self.mu_nominal, patches)

@@ -13,7 +13,7 @@ import time
 import casadi as ca
 import numpy as np
 
-from .ocp import Ocp
+from .ocp import NU, NX, Ocp, OcpParams
 from .solution import OcpSolution, SolveStatus
 
 _IPOPT_OPTS = {
@@ -25,17 +25,6 @@ _IPOPT_OPTS = {
     "ipopt.warm_start_init_point": "yes",
     "ipopt.mu_init": 1e-3,
 }
-
-
-def _start(ocp: Ocp, last: np.ndarray | None, guess: np.ndarray | None, x0: np.ndarray) -> np.ndarray:
-    """The caller's guess, else the last solution shifted by one stage; its first state at ``x0``."""
-    if guess is None:
-        if last is None:
-            raise ValueError("the first solve needs a guess")
-        guess = ocp.shifted(last)
-    guess = guess.copy()
-    guess[ocp.ix[0]] = x0
-    return guess
 
 
 class IpoptSolver:
@@ -52,18 +41,13 @@ class IpoptSolver:
         """Forget the warm start."""
         self._z = self._lam_g = None
 
-    @property
-    def last_z(self) -> np.ndarray | None:
-        """The last solution vector (None before the first success or after a reset)."""
-        return self._z
-
-    def solve(self, p: np.ndarray, x0: np.ndarray, guess: np.ndarray | None = None) -> OcpSolution:
-        """Solve to convergence (or the iteration cap) from ``guess`` (default: the last solution shifted)."""
+    def solve(self, params: OcpParams, guess: np.ndarray | None = None) -> OcpSolution:
+        """Solve to convergence (or the iteration cap)."""
         ocp = self.ocp
         t0 = time.perf_counter()
-        guess = _start(ocp, self._z, guess, x0)
-        lbz, ubz = ocp.bounds(x0)
-        args = dict(x0=guess, p=p, lbx=lbz, ubx=ubz, lbg=ocp.lbg, ubg=ocp.ubg)
+        if guess is None:
+            guess = ocp.shifted(self._z) if self._z is not None else ocp.initial_guess(params)
+        args = dict(x0=guess, p=params.vector(), lbx=ocp.lbz, ubx=ocp.ubz, lbg=ocp.lbg, ubg=ocp.ubg)
         if self._lam_g is not None:
             args["lam_g0"] = self._lam_g
         res = self._solver(**args)
@@ -85,13 +69,13 @@ class OptiBaseline:
         self.ocp = ocp
         N = ocp.N
         opti = ca.Opti()
-        X = opti.variable(ocp.nx, N + 1)
-        U = opti.variable(ocp.nu, N)
+        X = opti.variable(NX, N + 1)
+        U = opti.variable(NU, N)
+        S = opti.variable(1, N)
         P = opti.parameter(ocp.np)
-        X0 = opti.parameter(ocp.nx)
         z = []
         for k in range(N):
-            z += [X[:, k], U[:, k]]
+            z += [X[:, k], U[:, k], S[:, k]]
         z.append(X[:, N])
         zz = ca.vertcat(*z)
         sub = ca.Function("sub", [ocp.z, ocp.p], [ocp.cost, ocp.g])
@@ -102,27 +86,17 @@ class OptiBaseline:
         finite = np.isfinite(lbz) | np.isfinite(ubz)
         idx = np.flatnonzero(finite)
         opti.subject_to(opti.bounded(ca.DM(lbz[idx]), zz[idx.tolist()], ca.DM(ubz[idx])))
-        opti.subject_to(X[:, 0] == X0)
         opti.solver("ipopt", {**_IPOPT_OPTS, "ipopt.max_iter": ocp.settings.ipopt_max_iter})
-        self._opti, self._X, self._U, self._P, self._X0, self._zz = opti, X, U, P, X0, zz
+        self._opti, self._X, self._U, self._S, self._P, self._zz = opti, X, U, S, P, zz
         self._z: np.ndarray | None = None
 
-    def reset(self) -> None:
-        """Forget the warm start."""
-        self._z = None
-
-    @property
-    def last_z(self) -> np.ndarray | None:
-        """The last solution vector (None before the first success or after a reset)."""
-        return self._z
-
-    def solve(self, p: np.ndarray, x0: np.ndarray, guess: np.ndarray | None = None) -> OcpSolution:
+    def solve(self, params: OcpParams, guess: np.ndarray | None = None) -> OcpSolution:
         """Solve with Opti (set_value, set_initial, solve), as one would write it by hand."""
         ocp = self.ocp
         t0 = time.perf_counter()
-        guess = _start(ocp, self._z, guess, x0)
-        self._opti.set_value(self._P, p)
-        self._opti.set_value(self._X0, x0)
+        if guess is None:
+            guess = ocp.shifted(self._z) if self._z is not None else ocp.initial_guess(params)
+        self._opti.set_value(self._P, params.vector())
         self._opti.set_initial(self._zz, guess)
         try:
             sol = self._opti.solve()

@@ -1,174 +1,141 @@
-"""The NMPC's optimal control problem: path-parametric, built once in CasADi and re-solved with parameters.
-
-Why path-parametric
--------------------
-The error that matters is the distance from the path, not from a point that
-a clock moves along it. So the prediction is written in the path's own
-coordinates (as in model predictive contouring control, Liniger, Domahidi and
-Morari 2015): the progress ``s`` along the path is a state, the lateral
-offset ``e`` another, and the speed is free under the friction circles; the
-velocity plan enters only as a soft preference. When the friction drops, the
-cost of leaving the path (``q_e``) outweighs the cost of being slow (``q_v``),
-so the optimiser holds the path first and sheds speed with the friction that
-is left; and since the curvature ahead is known as a function of ``s``, the
-yaw rate starts to ramp before a line-arc junction instead of after it.
+"""The NMPC's optimal control problem, built once in CasADi and re-solved with parameters.
 
 Prediction model
 ----------------
-State ``x = (s, e, theta, v, omega, a_prev, alpha_prev)``: progress (m),
-lateral offset of the driven-axle midpoint (m, + left), heading (rad,
-unwrapped), speed and yaw rate, and the previous stage's accelerations (so
-that the input-rate penalty stays within a stage: the QP then has the
-stage-wise structure of an optimal control problem, which HPIPM exploits);
-input ``u = (a, alpha, eta, slack)``: acceleration (m/s^2), yaw acceleration
-(rad/s^2), the right wheel's share of the lateral force ``eta = F_y,r / (m g)``
-(the split is a decision, so the friction model is the planners' and the
-bound's *best split*, not an assumed one) and the friction rows' slack. With the path heading
-``theta_p(s)`` and curvature ``kappa(s)``, the heading error ``chi = theta -
-theta_p(s)`` and the tyres' sideslip velocity ``w`` (:func:`sideslip_velocity`)::
-
-    ds/dt = (v cos chi - w sin chi) / (1 - kappa(s) e)
-    de/dt = v sin chi + w cos chi
-    dtheta/dt = omega,   dv/dt = a,   domega/dt = alpha,   (a_prev, alpha_prev) <- (a, alpha)
-
-integrated by RK4 (``settings.substeps`` steps per stage). The path ahead is
-given as parameters: the curvature ``kappa_0`` at the robot's progress ``s_0``
-and up to :data:`JUNCTIONS` curvature jumps ``dkappa_j`` at ``s_j``, each
-smoothed over :data:`JUNCTION_WIDTH` (a logistic step in ``kappa`` and its
-exact integral, a softplus ramp, in ``theta_p``, so the heading error has no
-integration error at a junction); beyond the last junction given the path
-continues with its last curvature.
+The driven-axle midpoint moves as a unicycle whose speed and yaw rate are
+driven by acceleration inputs: state ``x = (X, Y, theta, v, omega)`` (m, m,
+rad, m/s, rad/s), input ``u = (a, alpha)`` (m/s^2, rad/s^2),
+``dx/dt = (v cos theta, v sin theta, omega, a, alpha)``, integrated by one RK4
+step per stage. The robot is assumed not to slip sideways at the axle (the
+model of :mod:`planmpc.quasistatic`); the constraints keep it in the region
+where that holds.
 
 Constraints (per stage)
 -----------------------
-- ``|a| <= a_max``, ``|alpha| <= alpha_max``, ``v_min <= v <= v_max``,
-  ``|omega| <= omega_max``;
-- each driven wheel's friction circle at ``mu_margin * mu`` (``mu`` per stage,
-  from the controller's friction belief): the quasi-static forces of
-  :func:`planmpc.quasistatic.body_contact_forces` (load transfer, the castor)
-  at (v, omega, a, alpha), the lateral force split by ``eta``, in units of
-  friction use squared; softened by one slack per stage (exact L1 plus
-  quadratic penalty) so the problem stays feasible when the belief drops below
-  what the current motion needs;
-- each motor's current and voltage (:mod:`planmpc.motor_law`).
+- |a| <= a_max, |alpha| <= alpha_max, v_min <= v <= v_max, |omega| <= omega_max;
+- each driven wheel's friction circle at the friction estimate
+  ``mu_margin * mu`` (scaled to friction use squared): the quasi-static forces of :func:`planmpc.quasistatic.
+  body_contact_forces` at (v, omega, a, alpha), the lateral force shared in
+  proportion to the wheels' normal loads (equal friction use; the planners'
+  "best split" is not smooth). Softened by one slack per stage with an exact
+  L1 plus a quadratic penalty, so the problem stays feasible when the friction
+  estimate drops below what the current motion already needs;
+- each motor's current (torque) and steady-state voltage limits.
 
 Cost
 ----
-A sum of squared, weighted residuals (so the RTI can use the Gauss-Newton
-Hessian) plus the slack's L1 term: lateral offset, heading error, speed
-against the preference ``v_pref`` (the plan's speed, sampled from the robot's
-progress on), curvature error ``omega - v kappa(s)``, the inputs against the
-plan's accelerations, input rates, and a small pull of the lateral split
-towards equal friction use.
+Quadratic: lateral and longitudinal position error in the reference's frame,
+heading, speed and yaw-rate errors, the *curvature* error ``omega - v kappa``
+(kappa the path's curvature at the stage's reference: when friction is short
+the cheap way out is then to slow down on the curve, not to run wide),
+input deviations from the reference's accelerations, input rates, a terminal
+weight, the slack penalty.
 
-Decision variables are in stage order ``z = (x_0, u_0, x_1, u_1, ..., x_N)``;
-the constraints too (stage k's dynamics, then its six nonlinear rows); the
-initial state is fixed by the bounds of ``x_0`` (:meth:`Ocp.bounds`). The
-parameters are named (:func:`parameter_layout`, a :class:`~.layout.Layout`).
+Decision variables in stage order ``z = (x_0, u_0, s_0, x_1, u_1, s_1, ...,
+x_N)``; parameters ``p = (x0, u_prev, mu_0..mu_{N-1}, mass, x_g, y_g, h, I_zz, ref_x,
+ref_u, ref_kappa)`` (see :class:`OcpParams`): the friction estimate may differ per stage
+(the controller passes its friction map along the predicted path).
 """
 
 from __future__ import annotations
 
-from typing import Any
+from dataclasses import dataclass
+from typing import Callable
 
 import casadi as ca
 import numpy as np
 from numpy.typing import NDArray
 
-from ... import motor_law, tyre_law
 from ...problem import Limits
 from ...quasistatic import GRAVITY, body_contact_forces
 from ...robot import Robot
-from .layout import Layout
 from .settings import NmpcSettings
 
 FloatArray = NDArray[np.float64]
 
-NX, NU = 7, 4
+NX, NU, NS = 5, 2, 1
 #: Nonlinear inequality rows per stage: friction (2 wheels), current (2), voltage (2).
 N_NONLINEAR = 6
-#: Curvature jumps of the path ahead that the prediction knows.
-JUNCTIONS = 6
-#: Width (m) over which a curvature jump is smoothed.
-JUNCTION_WIDTH = 0.02
-#: Width (m) of the smoothed penalty on progress past the stopping point.
-END_WIDTH = 0.01
+
+
+@dataclass(frozen=True)
+class OcpParams:
+    """Numerical parameters of one solve.
+
+    Attributes
+    ----------
+    x0 : measured state (X, Y, theta, v, omega), shape (5,)
+    u_prev : inputs applied in the previous period (a, alpha), shape (2,)
+    mu : friction coefficient estimate at each stage (-), shape (N,) (a scalar is broadcast)
+    mass : (m, x_g, y_g, h, I_zz) with the loads on board (kg, m, m, m, kg m^2)
+    ref_x : reference states, shape (N + 1, 5)
+    ref_u : reference inputs, shape (N, 2)
+    ref_kappa : path curvature at the reference points (1/m), shape (N + 1,)
+    """
+
+    x0: FloatArray
+    u_prev: FloatArray
+    mu: FloatArray | float
+    mass: FloatArray
+    ref_x: FloatArray
+    ref_u: FloatArray
+    ref_kappa: FloatArray
+
+    def vector(self) -> FloatArray:
+        """The flat parameter vector ``p``."""
+        mu = np.broadcast_to(np.asarray(self.mu, dtype=float), (len(self.ref_u),))
+        return np.concatenate(
+            [self.x0, self.u_prev, mu, self.mass, self.ref_x.ravel(), self.ref_u.ravel(), self.ref_kappa]
+        )
+
+
+def mass_vector(m: float, cog: tuple[float, float, float], yaw_inertia: float) -> FloatArray:
+    """The ``mass`` parameter (m, x_g, y_g, h, I_zz)."""
+    return np.array([m, cog[0], cog[1], cog[2], yaw_inertia], dtype=float)
+
+
 #: Lateral friction use above which the sideslip model stops growing (its inverse diverges at 1).
 SIDESLIP_USE_CAP = 0.95
-#: State and input names, in order.
-STATE_NAMES = ("s", "e", "theta", "v", "omega", "a_prev", "alpha_prev")
-INPUT_NAMES = ("a", "alpha", "eta", "slack")
 
 
-def parameter_layout(horizon: int) -> Layout:
-    """The named blocks of the parameter vector for ``horizon`` stages.
+def sideslip_velocity(robot: Robot, x: ca.SX, u: ca.SX, mu: ca.SX, mp: ca.SX) -> ca.SX:
+    """Sideways velocity (m/s, +left) of the axle point from the tyres' lateral slip.
 
-    ``mu`` (N): friction per stage; ``mass`` (5): (m, x_g, y_g, h, I_zz) with
-    the loads on board; ``path`` (3): (s_0, theta_p(s_0), kappa_0);
-    ``junction_s``, ``junction_dkappa`` (JUNCTIONS each): the curvature jumps
-    ahead (m, 1/m); ``v_pref``, ``omega_pref``, ``s_pref`` (N + 1) and
-    ``a_pref``, ``alpha_pref`` (N): the preference (the plan at the times it
-    would be at); ``lag_weight`` (N + 1): the weight of each stage's progress
-    against ``s_pref`` (weak while the plan goes on, strong once it has ended at
-    the goal); ``s_end`` (1): where the robot must stop (the path's end, or far
-    beyond it when the path ends at speed).
-    """
-    n = horizon
-    return Layout((
-        ("mu", n),
-        ("mass", 5),
-        ("path", 3),
-        ("junction_s", JUNCTIONS),
-        ("junction_dkappa", JUNCTIONS),
-        ("v_pref", n + 1),
-        ("omega_pref", n + 1),
-        ("s_pref", n + 1),
-        ("lag_weight", n + 1),
-        ("a_pref", n),
-        ("alpha_pref", n),
-        ("s_end", 1),
-    ))
-
-
-def _softplus(x: Any) -> Any:
-    """log(1 + exp(x)), written so that it neither overflows nor loses precision."""
-    return ca.fmax(x, 0.0) + ca.log1p(ca.exp(-ca.fabs(x)))
-
-
-def path_curvature(s: Any, path: Any, js: Any, jdk: Any) -> Any:
-    """The smoothed curvature (1/m) of the path at progress ``s`` (m), from the ``path`` parameters."""
-    k = path[2]
-    for j in range(JUNCTIONS):
-        k = k + jdk[j] * 0.5 * (1.0 + ca.tanh(0.5 * (s - js[j]) / JUNCTION_WIDTH))  # a logistic step, overflow-free
-    return k
-
-
-def path_heading(s: Any, path: Any, js: Any, jdk: Any) -> Any:
-    """The path's heading (rad) at progress ``s``: the exact integral of :func:`path_curvature`."""
-    s0, h0, k0 = path[0], path[1], path[2]
-    h = h0 + k0 * (s - s0)
-    for j in range(JUNCTIONS):
-        w = JUNCTION_WIDTH
-        h = h + jdk[j] * w * (_softplus((s - js[j]) / w) - _softplus((s0 - js[j]) / w))
-    return h
-
-
-def sideslip_velocity(robot: Robot, v: Any, omega: Any, a: Any, alpha: Any, mu: Any, mp: Any) -> Any:
-    """Sideways velocity (m/s, + left) of the axle midpoint from the driven tyres' lateral slip.
-
-    On the brush model (:mod:`planmpc.tyre_law`) the lateral slip at lateral
-    friction use ``q = |F_y| / (mu N_axle)`` is ``slip_for_use(q)``, and the
-    axle point slides outward at that slip times its speed. Negligible on a
-    grippy floor, a few centimetres per second near the limit on ice: enough
+    The driven tyres carry the lateral force with a slip angle; on the brush
+    model (:mod:`planmpc.dynamics.tyre`) the lateral slip at lateral friction
+    use ``q = |F_y| / (mu N_axle)`` is ``(1 - (1 - q)^(1/3)) / theta`` with
+    ``theta = k / (3 mu)`` (k the slip stiffness per unit load), and the axle
+    point slides outward at that slip times its speed. Negligible on a grippy
+    floor, a few centimetres per second near the friction limit on ice: enough
     to carry the robot off the path if the prediction ignores it. ``q`` is
     capped smoothly at :data:`SIDESLIP_USE_CAP`.
     """
-    f = body_contact_forces(robot, mp[0], (mp[1], mp[2], mp[3]), mp[4], v, omega, a, alpha, sqrt=ca.sqrt, maximum=ca.fmax)
+    f = body_contact_forces(robot, mp[0], (mp[1], mp[2], mp[3]), mp[4], x[3], x[4], u[0], u[1], sqrt=ca.sqrt, maximum=ca.fmax)
     n_axle = ca.fmax(f.n_r + f.n_l, 1.0)
-    fy_abs = ca.sqrt(f.fy**2 + 1e-6)
-    q = SIDESLIP_USE_CAP * ca.tanh(fy_abs / (mu * n_axle) / SIDESLIP_USE_CAP)
-    slip = tyre_law.slip_for_use(q, mu, robot.tyre.slip_stiffness)
-    return -slip * v * f.fy / fy_abs
+    use = ca.sqrt(f.fy**2 + 1e-6) / (mu * n_axle)
+    q = SIDESLIP_USE_CAP * ca.tanh(use / SIDESLIP_USE_CAP)
+    theta = robot.tyre.slip_stiffness / (3.0 * mu)
+    slip = (1.0 - (1.0 - q) ** (1.0 / 3.0)) / theta
+    return -slip * x[3] * f.fy / ca.sqrt(f.fy**2 + 1e-6)
+
+
+def rk4(x: ca.SX, u: ca.SX, dt: float, lateral: Callable[[ca.SX], ca.SX] | None = None) -> ca.SX:
+    """One RK4 step of the unicycle with acceleration inputs.
+
+    ``lateral(state)`` gives the axle point's sideways velocity (default: none,
+    the kinematic unicycle).
+    """
+
+    def f(s: ca.SX) -> ca.SX:
+        c, sn = ca.cos(s[2]), ca.sin(s[2])
+        vl = lateral(s) if lateral is not None else 0.0
+        return ca.vertcat(s[3] * c - vl * sn, s[3] * sn + vl * c, s[4], u[0], u[1])
+
+    k1 = f(x)
+    k2 = f(x + dt / 2 * k1)
+    k3 = f(x + dt / 2 * k2)
+    k4 = f(x + dt * k3)
+    return x + dt / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
 
 
 class Ocp:
@@ -184,171 +151,137 @@ class Ocp:
     Attributes
     ----------
     z, p : CasADi symbols of the decision variables (nz,) and parameters (np,)
-    layout : the named layout of ``p``
-    residuals : weighted residuals r(z, p); the cost is ``0.5 |r|^2 + linear_cost``
-    linear_cost : the slacks' L1 penalty (linear in z)
-    cost : the whole cost
-    g : constraint expression g(z, p), stage by stage: dynamics, then the nonlinear rows
-    lbg, ubg : bounds of g, shape (ng,)
-    lbz, ubz : simple bounds of z, shape (nz,), without the initial state (see :meth:`bounds`)
-    nx, nu, n_nonlinear : sizes per stage
-    ix, iu : indices of each stage's states (N + 1, nx) and inputs (N, nu) in z
-    islack : indices of the slacks (N,)
+    cost : quadratic cost expression J(z, p)
+    g : constraint expression g(z, p): initial state, dynamics, nonlinear rows
+    lbg, ubg : bounds of g that do not depend on p, shape (ng,)
+    lbz, ubz : simple bounds of z, shape (nz,)
+    n_eq : the first n_eq rows of g are equalities
     """
-
-    nx, nu, n_nonlinear = NX, NU, N_NONLINEAR
 
     def __init__(self, robot: Robot, limits: Limits, settings: NmpcSettings) -> None:
         self.robot, self.limits, self.settings = robot, limits, settings
         N = settings.horizon
         self.N = N
-        self.layout = parameter_layout(N)
-        self.nz = N * (NX + NU) + NX
-        self.np = self.layout.size
+        self.nz = N * (NX + NU + NS) + NX
+        self.np = NX + NU + N + 5 + (N + 1) * NX + N * NU + (N + 1)
         z = ca.SX.sym("z", self.nz)
         p = ca.SX.sym("p", self.np)
         self.z, self.p = z, p
-        stride = NX + NU
+        stride = NX + NU + NS
         self.ix = np.array([[k * stride + i for i in range(NX)] for k in range(N + 1)])
         self.iu = np.array([[k * stride + NX + i for i in range(NU)] for k in range(N)])
-        self.islack = self.iu[:, 3]
+        self.islack = np.array([k * stride + NX + NU for k in range(N)])
         X = [z[self.ix[k]] for k in range(N + 1)]
         U = [z[self.iu[k]] for k in range(N)]
-        P = self.layout.split(p)
-        path, js, jdk, mp = P["path"], P["junction_s"], P["junction_dkappa"], P["mass"]
+        S = [z[int(self.islack[k])] for k in range(N)]
+        x0 = p[0:NX]
+        u_prev = p[NX : NX + NU]
+        mu = p[NX + NU : NX + NU + N]
+        mp = p[NX + NU + N : NX + NU + N + 5]
+        o = NX + NU + N + 5
+        ref_x = [p[o + k * NX : o + (k + 1) * NX] for k in range(N + 1)]
+        o += (N + 1) * NX
+        ref_u = [p[o + k * NU : o + (k + 1) * NU] for k in range(N)]
+        o += N * NU
+        kappa = [p[o + k] for k in range(N + 1)]
         s = settings
-
-        def kappa_at(x: Any) -> Any:
-            return path_curvature(x[0], path, js, jdk)
-
-        def chi_at(x: Any) -> Any:
-            return x[2] - path_heading(x[0], path, js, jdk)
-
-        res: list[Any] = []
-        lin = 0
+        cost = 0
         for k in range(N + 1):
-            x = X[k]
-            if k > 0:
-                w = s.terminal_factor if k == N else 1.0
-                res += [
-                    np.sqrt(w * s.q_e) * x[1],
-                    np.sqrt(w * s.q_chi) * chi_at(x),
-                    np.sqrt(w * s.q_v) * (x[3] - P["v_pref"][k]),
-                    np.sqrt(w * s.q_omega) * (x[4] - P["omega_pref"][k]),
-                    np.sqrt(w) * P["lag_weight"][k] * (x[0] - P["s_pref"][k]),
-                    np.sqrt(w * s.q_end) * END_WIDTH * _softplus((x[0] - P["s_end"][0]) / END_WIDTH),
-                ]
-            if k == N:
-                break
-            u = U[k]
-            f = body_contact_forces(robot, mp[0], (mp[1], mp[2], mp[3]), mp[4], x[3], x[4], u[0], u[1], sqrt=ca.sqrt, maximum=ca.fmax)
-            equal_use = f.fy * f.n_r / ca.fmax(f.n_r + f.n_l, 1.0) / (mp[0] * GRAVITY)
-            res += [
-                np.sqrt(s.r_a) * (u[0] - P["a_pref"][k]),
-                np.sqrt(s.r_alpha) * (u[1] - P["alpha_pref"][k]),
-                np.sqrt(s.r_da) * (u[0] - x[5]),
-                np.sqrt(s.r_dalpha) * (u[1] - x[6]),
-                np.sqrt(s.r_split) * (u[2] - equal_use),
-                np.sqrt(s.slack_l2) * u[3],
-            ]
-            lin += s.slack_l1 * u[3]
-        self.residuals = ca.vertcat(*res)
-        self.linear_cost = lin
-        self.cost = 0.5 * ca.sumsqr(self.residuals) + lin
-
-        rows = []
+            w = s.terminal_factor if k == N else 1.0
+            e = X[k] - ref_x[k]
+            c, sn = ca.cos(ref_x[k][2]), ca.sin(ref_x[k][2])
+            e_lon = c * e[0] + sn * e[1]
+            e_lat = -sn * e[0] + c * e[1]
+            e_curv = X[k][4] - X[k][3] * kappa[k]
+            cost += w * (
+                s.q_lon * e_lon**2 + s.q_lat * e_lat**2 + s.q_heading * e[2] ** 2 + s.q_v * e[3] ** 2
+                + s.q_omega * e[4] ** 2 + s.q_curvature * e_curv**2
+            )
         for k in range(N):
-            rows.append(X[k + 1] - self._step(X[k], U[k], P["mu"][k], mp, kappa_at, chi_at))
-            rows.append(self.stage_nonlinear(X[k], U[k], P["mu"][k], mp))
-        self.g = ca.vertcat(*rows)
+            du = U[k] - ref_u[k]
+            prev = u_prev if k == 0 else U[k - 1]
+            rate = U[k] - prev
+            cost += s.r_a * du[0] ** 2 + s.r_alpha * du[1] ** 2 + s.r_da * rate[0] ** 2 + s.r_dalpha * rate[1] ** 2
+            cost += s.slack_l1 * S[k] + s.slack_l2 * S[k] ** 2
+        self.cost = cost
+
+        g_eq = [X[0] - x0]
+        for k in range(N):
+            lateral = (lambda st, k=k: sideslip_velocity(self.robot, st, U[k], mu[k], mp)) if s.sideslip else None
+            g_eq.append(X[k + 1] - rk4(X[k], U[k], s.dt, lateral))
+        g_in = [self.stage_nonlinear(X[k], U[k], S[k], mu[k], mp) for k in range(N)]
+        self.g = ca.vertcat(*g_eq, *g_in)
+        self.n_eq = NX * (N + 1)
+        n_in = N_NONLINEAR * N
         motor = robot.motor
-        i_max, v_max = motor.current_max, motor.voltage_max
-        stage_lb = np.concatenate([np.zeros(NX), [-np.inf, -np.inf, -i_max, -i_max, -v_max, -v_max]])
-        stage_ub = np.concatenate([np.zeros(NX), [0.0, 0.0, i_max, i_max, v_max, v_max]])
-        self.lbg, self.ubg = np.tile(stage_lb, N), np.tile(stage_ub, N)
-        assert len(self.lbg) == self.g.shape[0] == (NX + N_NONLINEAR) * N
+        i_max = motor.current_max
+        lbg_in = np.tile([-np.inf, -np.inf, -i_max, -i_max, -motor.voltage_max, -motor.voltage_max], N)
+        ubg_in = np.tile([0.0, 0.0, i_max, i_max, motor.voltage_max, motor.voltage_max], N)
+        self.lbg = np.concatenate([np.zeros(self.n_eq), lbg_in])
+        self.ubg = np.concatenate([np.zeros(self.n_eq), ubg_in])
+        assert len(self.lbg) == self.g.shape[0] == self.n_eq + n_in
         lbz = np.full(self.nz, -np.inf)
         ubz = np.full(self.nz, np.inf)
         for k in range(1, N + 1):
             lbz[self.ix[k][3]], ubz[self.ix[k][3]] = s.v_min, limits.v_max
             lbz[self.ix[k][4]], ubz[self.ix[k][4]] = -limits.omega_max, limits.omega_max
         for k in range(N):
-            lbz[self.iu[k]] = (-limits.a_max, -limits.alpha_max, -2.0, 0.0)
-            ubz[self.iu[k]] = (limits.a_max, limits.alpha_max, 2.0, np.inf)
+            lbz[self.iu[k]] = (-limits.a_max, -limits.alpha_max)
+            ubz[self.iu[k]] = (limits.a_max, limits.alpha_max)
+            lbz[self.islack[k]] = 0.0
         self.lbz, self.ubz = lbz, ubz
 
-    def bounds(self, x0: FloatArray) -> tuple[FloatArray, FloatArray]:
-        """The simple bounds of z with the initial state fixed at ``x0`` (nx,)."""
-        lbz, ubz = self.lbz.copy(), self.ubz.copy()
-        lbz[self.ix[0]] = ubz[self.ix[0]] = x0
-        return lbz, ubz
-
-    def _step(self, x: Any, u: Any, mu: Any, mp: Any, kappa_at: Any, chi_at: Any) -> Any:
-        """The state one stage later: RK4 on the motion, the inputs kept as the next stage's previous ones."""
-        settings = self.settings
-        robot = self.robot
-        sideslip = settings.sideslip
-
-        def f(st: Any) -> Any:
-            chi = chi_at(st)
-            w = sideslip_velocity(robot, st[3], st[4], u[0], u[1], mu, mp) if sideslip else 0.0
-            c, sn = ca.cos(chi), ca.sin(chi)
-            sdot = (st[3] * c - w * sn) / (1.0 - kappa_at(st) * st[1])
-            return ca.vertcat(sdot, st[3] * sn + w * c, st[4], u[0], u[1])
-
-        m = x[:5]
-        h = settings.dt / settings.substeps
-        for _ in range(settings.substeps):
-            k1 = f(m)
-            k2 = f(m + h / 2 * k1)
-            k3 = f(m + h / 2 * k2)
-            k4 = f(m + h * k3)
-            m = m + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
-        return ca.vertcat(m, u[0], u[1])
-
-    def stage_nonlinear(self, x: Any, u: Any, mu: Any, mp: Any) -> Any:
+    def stage_nonlinear(self, x: ca.SX, u: ca.SX, slack: ca.SX, mu: ca.SX, mp: ca.SX) -> ca.SX:
         """Friction (<= slack, in units of friction use squared), motor current and voltage rows of one stage."""
         robot = self.robot
         m = mp[0]
-        f = body_contact_forces(robot, m, (mp[1], mp[2], mp[3]), mp[4], x[3], x[4], u[0], u[1], sqrt=ca.sqrt, maximum=ca.fmax)
+        f = body_contact_forces(
+            robot, m, (mp[1], mp[2], mp[3]), mp[4], x[3], x[4], u[0], u[1], sqrt=ca.sqrt, maximum=ca.fmax
+        )
         mu_eff = self.settings.mu_margin * mu
-        # Rows in units of friction use squared: |F|^2 / (mu N0)^2 - (N / N0)^2 <= slack, with N0 the static
-        # load of one driven wheel, so that the QP solver's tolerances are relative to a use of 1.
-        n0 = 0.5 * m * GRAVITY * (robot.wheelbase - mp[1]) / robot.wheelbase
-        fy_r = u[2] * m * GRAVITY
-        slack = u[3]
-        rows = [
-            (f.fx_r**2 + fy_r**2) / (mu_eff * n0) ** 2 - (f.n_r / n0) ** 2 - slack,
-            (f.fx_l**2 + (f.fy - fy_r) ** 2) / (mu_eff * n0) ** 2 - (f.n_l / n0) ** 2 - slack,
-        ]
+        n_axle = f.n_r + f.n_l
+        # Rows in units of friction use squared: |F|^2 / (mu N0)^2 - (N / N0)^2 <= slack, with N0 the
+        # static load of one driven wheel, so that OSQP's tolerances are relative to a use of 1.
+        n0 = 0.5 * m * GRAVITY * (self.robot.wheelbase - mp[1]) / self.robot.wheelbase
+        rows = []
+        for fx, n in ((f.fx_r, f.n_r), (f.fx_l, f.n_l)):
+            fy = f.fy * n / n_axle
+            rows.append((fx**2 + fy**2) / (mu_eff * n0) ** 2 - (n / n0) ** 2 - slack)
         motor = robot.motor
+        k_w = motor.emf_constant_wheel
         currents, voltages = [], []
         for fx, w, wd in ((f.fx_r, f.omega_r, f.omega_dot_r), (f.fx_l, f.omega_l, f.omega_dot_l)):
-            tau = motor_law.wheel_torque(robot, fx, w, wd, ca.tanh)
-            currents.append(motor_law.armature_current(motor, tau))
-            voltages.append(motor_law.terminal_voltage(motor, tau, w))
+            tau = robot.wheel_radius * fx + robot.wheel_inertia * wd + motor.viscous_friction * w + motor.coulomb_friction * ca.tanh(w / 1e-2)
+            i = tau / k_w
+            currents.append(i)
+            voltages.append(k_w * w + motor.resistance * i)
         return ca.vertcat(*rows, *currents, *voltages)
 
     # -- helpers shared by the solvers ----------------------------------------
     def unpack(self, z: FloatArray) -> tuple[FloatArray, FloatArray, FloatArray]:
-        """States (N + 1, nx), inputs (N, nu) and slacks (N,) of a solution vector."""
+        """States (N + 1, 5), inputs (N, 2) and slacks (N,) of a solution vector."""
         return z[self.ix], z[self.iu], z[self.islack]
 
-    def pack(self, x: FloatArray, u: FloatArray) -> FloatArray:
-        """The solution vector of states (N + 1, nx) and inputs (N, nu)."""
+    def pack(self, x: FloatArray, u: FloatArray, slack: FloatArray | None = None) -> FloatArray:
+        """The solution vector of states (N + 1, 5), inputs (N, 2) and slacks (N,)."""
         z = np.zeros(self.nz)
         z[self.ix] = x
         z[self.iu] = u
+        if slack is not None:
+            z[self.islack] = slack
         return z
 
-    def shifted(self, z: FloatArray, stages: int = 1) -> FloatArray:
-        """A solution moved ``stages`` stages ahead (the last state and input repeated)."""
-        x, u, _ = self.unpack(z)
-        k = stages
+    def shifted(self, z: FloatArray, dt_shift_stages: int = 1) -> FloatArray:
+        """A solution moved ``dt_shift_stages`` stages ahead (the last state / input repeated)."""
+        x, u, s = self.unpack(z)
+        k = dt_shift_stages
         x = np.concatenate([x[k:], np.repeat(x[-1:], k, axis=0)])
         u = np.concatenate([u[k:], np.repeat(u[-1:], k, axis=0)])
-        return self.pack(x, u)
+        s = np.concatenate([s[k:], np.repeat(s[-1:], k)])
+        return self.pack(x, u, s)
 
-    def parameters(self, p: FloatArray) -> dict[str, FloatArray]:
-        """A numeric parameter vector's blocks by name."""
-        return self.layout.split(p)
+    def initial_guess(self, params: OcpParams) -> FloatArray:
+        """A guess from the reference, with the first state at the measurement."""
+        x = params.ref_x.copy()
+        x[0] = params.x0
+        return self.pack(x, params.ref_u)

@@ -1,40 +1,19 @@
-"""Real-time iteration: one Gauss-Newton linearisation and one QP solve per step.
+"""Real-time iteration: one linearisation and one OSQP solve per step, warm started.
 
-Each step linearises the OCP at the previous solution moved one stage ahead
-(z_bar) and solves the QP in the step ``d = z - z_bar``:
-
-    min 0.5 d' H d + q' d   s.t.   lbg - g(z_bar) <= J d <= ubg - g(z_bar),   lbz - z_bar <= d <= ubz - z_bar
-
-with the Gauss-Newton Hessian ``H = J_r' J_r`` of the cost's residuals (always
-positive semi-definite, and the exact Hessian of the quadratic parts),
-``q = J_r' r + grad(linear cost)`` and ``J`` the constraints' Jacobian. The
-initial state is fixed by its bounds. One CasADi function, evaluated through
-a zero-copy buffer, returns J's and H's non-zeros, g and q (compiled to C and
-cached, like the plant).
-
-QP solvers (:class:`QpSolver`):
-
-- ``hpipm`` (the default): HPIPM's interior point method for optimal control
-  QPs through CasADi's ``conic`` interface, which exploits the stage
-  structure (the OCP's variables and constraints are in stage order and every
-  cost and constraint term lies within one stage); about ten iterations
-  whatever the active set, so its time hardly varies, and it stays robust
-  when the friction belief drops and the previous solution is far from
-  feasible;
-- ``osqp``: OSQP's ADMM on the same QP, set up once with the sparsity and
-  updated with the numbers, warm started with the previous duals moved one
-  stage ahead; it needs hundreds of iterations when the friction rows become
-  active;
-- any other CasADi ``conic`` plugin that takes sparse QPs (``daqp``,
-  ``proxqp``, ``qpoases``, ``piqp``), for comparison.
+The cost is exactly quadratic in z, so only the constraints are linearised
+(at the previous solution shifted by one stage). One CasADi function,
+evaluated through a zero-copy buffer, returns the constraint Jacobian's
+non-zeros in OSQP's column order, the constant term of the linearised rows,
+the Hessian's upper triangle and the gradient at zero (compiled to C and
+cached, like the plant); OSQP is set up once with that sparsity and only its
+numbers are updated. The previous solution, primal and dual, moved one stage
+ahead, is the linearisation point and the warm start.
 """
 
 from __future__ import annotations
 
 import hashlib
 import time
-from enum import Enum
-from typing import Any
 
 import casadi as ca
 import numpy as np
@@ -42,284 +21,181 @@ import osqp
 import scipy.sparse as sp
 
 from ...dynamics.compile import compiled
-from .ocp import Ocp
+from .ocp import Ocp, OcpParams
 from .solution import OcpSolution, SolveStatus
-
-#: What HPIPM is given for an infinite bound: the QP is in the step from the linearisation point, whose
-#: variables and rows are of order one, and HPIPM slows down (and stalls) when told 1e8.
-CONIC_INF = 1e3
-
-
-class QpSolver(str, Enum):
-    """The QP solver of one real-time iteration."""
-
-    HPIPM = "hpipm"
-    OSQP = "osqp"
-    DAQP = "daqp"
-    PROXQP = "proxqp"
-    QPOASES = "qpoases"
-    PIQP = "piqp"
-
-
-class _Linearisation:
-    """The compiled function from (z_bar, p) to the QP's numbers, bound to preallocated arrays."""
-
-    def __init__(self, ocp: Ocp, upper: bool, compile: bool) -> None:
-        z, p = ocp.z, ocp.p
-        jac = ca.jacobian(ocp.g, z)
-        jr = ca.jacobian(ocp.residuals, z)
-        hess = ca.mtimes(jr.T, jr)
-        if upper:
-            hess = ca.triu(hess)
-        grad = ca.mtimes(jr.T, ocp.residuals) + ca.gradient(ocp.linear_cost, z)
-        self.jac_sp, self.hess_sp = jac.sparsity(), hess.sparsity()
-        # The function bakes the robot, limits and settings in: name it by them, so that the compiled
-        # library (cached on disk, see planmpc.dynamics.compile) is found again, and never confused.
-        key = hashlib.sha1(repr((type(ocp).__name__, upper, ocp.robot, ocp.limits, ocp.settings)).encode()).hexdigest()[:12]
-        fn = ca.Function(f"nmpc_rti_{key}", [z, p], [ca.vertcat(*jac.nonzeros()), ocp.g, ca.vertcat(*hess.nonzeros()), grad])
-        self.fn = compiled(fn, "the NMPC's linearisation", 10) if compile else fn
-        self._buf, self._trigger = self.fn.buffer()
-        self.z = np.zeros(ocp.nz)
-        self.p = np.zeros(ocp.np)
-        self.jac = np.zeros(self.jac_sp.nnz())
-        self.g = np.zeros(ocp.g.shape[0])
-        self.hess = np.zeros(self.hess_sp.nnz())
-        self.grad = np.zeros(ocp.nz)
-        self._buf.set_arg(0, memoryview(self.z))
-        self._buf.set_arg(1, memoryview(self.p))
-        for i, out in enumerate((self.jac, self.g, self.hess, self.grad)):
-            self._buf.set_res(i, memoryview(out))
-
-    def __call__(self, z: np.ndarray, p: np.ndarray) -> None:
-        self.z[:] = z
-        self.p[:] = p
-        self._trigger()
 
 
 class RtiSolver:
-    """Solve the :class:`Ocp` by real-time iterations.
+    """Solve the :class:`Ocp` by real-time iterations with OSQP.
 
     Parameters
     ----------
     ocp
         The problem.
-    qp
-        The QP solver (HPIPM by default).
     compile
-        Compile the linearisation function to C (about 10-20 s once per robot, limits and
+        Compile the linearisation function to C (about 15 s once per robot, limits and
         settings; cached on disk) instead of running it in CasADi's virtual machine
-        (slower per step). ``PLANMPC_NO_COMPILE=1`` also turns it off.
+        (about 0.2 ms more per step). ``PLANMPC_NO_COMPILE=1`` also turns it off.
     """
 
-    def __init__(self, ocp: Ocp, qp: QpSolver | str = QpSolver.HPIPM, compile: bool = True) -> None:
+    def __init__(self, ocp: Ocp, compile: bool = True) -> None:
         self.ocp = ocp
-        self.qp = QpSolver(qp)
-        self._lin = _Linearisation(ocp, upper=self.qp is QpSolver.OSQP, compile=compile)
-        self._z: np.ndarray | None = None  # the last solution
-        self._backend: _OsqpBackend | _ConicBackend = (
-            _OsqpBackend(ocp, self._lin) if self.qp is QpSolver.OSQP else _ConicBackend(ocp, self._lin, self.qp)
+        z, p = ocp.z, ocp.p
+        jac = ca.jacobian(ocp.g, z)
+        hess = ca.triu(ca.hessian(ocp.cost, z)[0])
+        grad0 = ca.substitute(ca.gradient(ocp.cost, z), z, ca.DM.zeros(ocp.nz))
+        const = ocp.g - ca.mtimes(jac, z)
+        self._jac_sp = jac.sparsity()
+        self._hess_sp = hess.sparsity()
+        # The function bakes the robot, limits and settings in: name it by them, so that the compiled
+        # library (cached on disk, see planmpc.dynamics.compile) is found again, and never confused.
+        key = hashlib.sha1(repr((ocp.robot, ocp.limits, ocp.settings)).encode()).hexdigest()[:12]
+        fn = ca.Function(f"nmpc_rti_{key}", [z, p], [ca.vertcat(*jac.nonzeros()), const, ca.vertcat(*hess.nonzeros()), grad0])
+        self._fn = compiled(fn) if compile else fn
+        self._buf, self._trigger = self._fn.buffer()
+        self._z_in = np.zeros(ocp.nz)
+        self._p_in = np.zeros(ocp.np)
+        self._jac_nz = np.zeros(self._jac_sp.nnz())
+        self._const = np.zeros(ocp.g.shape[0])
+        self._hess_nz = np.zeros(self._hess_sp.nnz())
+        self._grad = np.zeros(ocp.nz)
+        self._buf.set_arg(0, memoryview(self._z_in))
+        self._buf.set_arg(1, memoryview(self._p_in))
+        for i, out in enumerate((self._jac_nz, self._const, self._hess_nz, self._grad)):
+            self._buf.set_res(i, memoryview(out))
+        # Constraint matrix: the Jacobian rows, then one identity row per bounded variable.
+        bounded = np.flatnonzero(np.isfinite(ocp.lbz) | np.isfinite(ocp.ubz))
+        self._bounded = bounded
+        ng = ocp.g.shape[0]
+        J_pattern = sp.csc_matrix(
+            (np.arange(1, self._jac_sp.nnz() + 1, dtype=float), np.array(self._jac_sp.row()), np.array(self._jac_sp.colind())),
+            shape=(ng, ocp.nz),
+        )
+        I_pattern = sp.csc_matrix(
+            (-np.ones(len(bounded)), (np.arange(len(bounded)), bounded)), shape=(len(bounded), ocp.nz)
+        )
+        A = sp.vstack([J_pattern, I_pattern], format="csc")
+        A.sort_indices()
+        # Where each Jacobian non-zero lands in A's data (tags 1..nnz; identity entries tagged -1).
+        tags = A.data.copy()
+        self._jac_slots = np.empty(self._jac_sp.nnz(), dtype=np.intp)
+        jac_positions = np.flatnonzero(tags > 0)
+        self._jac_slots[(tags[jac_positions] - 1).astype(np.intp)] = jac_positions
+        self._A_data = np.where(tags > 0, 0.0, 1.0)
+        self._A = A
+        P = sp.csc_matrix(
+            (np.arange(1, self._hess_sp.nnz() + 1, dtype=float), np.array(self._hess_sp.row()), np.array(self._hess_sp.colind())),
+            shape=(ocp.nz, ocp.nz),
+        )
+        P.sort_indices()
+        self._hess_slots = np.empty(self._hess_sp.nnz(), dtype=np.intp)
+        self._hess_slots[(P.data - 1).astype(np.intp)] = np.arange(len(P.data))
+        self._P_data = np.zeros(len(P.data))
+        self._lb = np.concatenate([ocp.lbg, ocp.lbz[bounded]])
+        self._ub = np.concatenate([ocp.ubg, ocp.ubz[bounded]])
+        self._ng = ng
+        self._z = None  # linearisation point / warm start
+        self._y = None
+        self._P = P
+        self._solver: osqp.OSQP | None = None  # set up on the first solve, with real numbers
+        self._dual_shift = self._shift_map(ocp, bounded)
+
+    @staticmethod
+    def _shift_map(ocp: Ocp, bounded: np.ndarray) -> np.ndarray:
+        """For each constraint row, the row that held the same constraint one stage later.
+
+        The duals of the previous solve, moved one stage ahead like the primal
+        warm start, are then a consistent warm start (the last stage keeps its own).
+        """
+        from .ocp import N_NONLINEAR, NU, NX
+
+        N, n_eq = ocp.N, ocp.n_eq
+        rows = []
+        rows.extend(range(NX))  # the initial-state rows
+        for k in range(N):
+            src = k + 1 if k + 1 < N else k
+            rows.extend(NX + NX * src + i for i in range(NX))
+        for k in range(N):
+            src = k + 1 if k + 1 < N else k
+            rows.extend(n_eq + N_NONLINEAR * src + j for j in range(N_NONLINEAR))
+        ng = len(rows)
+        stride = NX + NU + 1
+        position = {int(v): i for i, v in enumerate(bounded)}
+        for v in bounded:
+            later = int(v) + stride
+            rows.append(ng + position.get(later, position[int(v)]))
+        return np.asarray(rows, dtype=np.intp)
+
+    def _setup(self, lb: np.ndarray, ub: np.ndarray, grad: np.ndarray) -> None:
+        s = self.ocp.settings
+        P, A = self._P.copy(), self._A.copy()
+        P.data[:] = self._P_data
+        A.data[:] = self._A_data
+        self._solver = osqp.OSQP()
+        # Fixed adaptive-rho interval and iteration cap: solves are deterministic (no timing heuristics).
+        self._solver.setup(
+            P, grad.copy(), A, lb, ub,
+            verbose=False, warm_starting=True, polishing=False, adaptive_rho_interval=25,
+            max_iter=s.osqp_max_iter, eps_abs=s.osqp_eps, eps_rel=s.osqp_eps, check_termination=10,
         )
 
     def reset(self) -> None:
-        """Forget the warm start (the next solve linearises at the caller's guess)."""
-        self._z = None
-        self._backend.reset()
+        """Forget the warm start (the next solve linearises at the reference)."""
+        self._z, self._y = None, None
 
     @property
     def last_z(self) -> np.ndarray | None:
         """The last solution vector (None before the first success or after a reset)."""
         return self._z
 
-    def solve(self, p: np.ndarray, x0: np.ndarray, guess: np.ndarray | None = None) -> OcpSolution:
+    def solve(self, params: OcpParams, guess: np.ndarray | None = None) -> OcpSolution:
         """One real-time iteration.
 
         Parameters
         ----------
-        p
-            This step's parameter vector (see :attr:`Ocp.layout`).
-        x0
-            The initial state (nx,).
+        params
+            This step's parameters.
         guess
             Linearisation point; default: the previous solution shifted by one
-            stage. Required on the first call and after :meth:`reset`.
+            stage, or the reference on the first call.
         """
         t0 = time.perf_counter()
         ocp = self.ocp
-        shift = guess is None and self._z is not None
+        shift_duals = guess is None and self._z is not None
         if guess is None:
-            if self._z is None:
-                raise ValueError("the first RTI solve needs a guess")
-            guess = ocp.shifted(self._z)
-        z = guess.copy()
-        z[ocp.ix[0]] = x0
-        lbz, ubz = ocp.bounds(x0)
-        settings = ocp.settings
-        iterations, message, ok = 0, "", False
-        # One iteration normally; more (up to rti_max_iterations) only while the solution's nonlinear
-        # constraints are still far from what the linearisation promised, e.g. right after the friction
-        # belief dropped and the previous solution is far from feasible.
-        for k in range(max(1, settings.rti_max_iterations)):
-            self._lin(z, p)
-            if k > 0 and self._violation() <= settings.rti_violation:
-                break
-            step, its, message, ok = self._backend.solve(z, lbz, ubz, shift and k == 0)
-            iterations += its
-            if not ok or not np.all(np.isfinite(step)):
-                ok = False
-                break
-            z = z + step
-        solve_ms = 1e3 * (time.perf_counter() - t0)
-        if not ok:
-            return OcpSolution(SolveStatus.FAILED, None, None, None, solve_ms, iterations, message)
-        self._z = z
-        x, u, s = ocp.unpack(z)
-        return OcpSolution(SolveStatus.OK, x, u, s, solve_ms, iterations, message)
+            guess = ocp.shifted(self._z) if self._z is not None else ocp.initial_guess(params)
+        return self._iterate(params, guess, shift_duals, t0)
 
-    def _violation(self) -> float:
-        """The largest violation of the nonlinear constraints at the last linearisation point."""
-        g = self._lin.g
+    def _iterate(self, params: OcpParams, guess: np.ndarray, shift_duals: bool, t0: float) -> OcpSolution:
+        """One linearisation at ``guess`` and one OSQP solve; updates the warm start on success."""
         ocp = self.ocp
-        return float(max(np.max(g - ocp.ubg), np.max(ocp.lbg - g), 0.0))
-
-
-class _OsqpBackend:
-    """OSQP, set up once with the sparsity; the constraint matrix is J over one identity row per bounded variable."""
-
-    def __init__(self, ocp: Ocp, lin: _Linearisation) -> None:
-        self.ocp, self.lin = ocp, lin
-        bounded = np.flatnonzero(np.isfinite(ocp.lbz) | np.isfinite(ocp.ubz) | np.isin(np.arange(ocp.nz), ocp.ix[0]))
-        self._bounded = bounded
-        ng = ocp.g.shape[0]
-        jsp = lin.jac_sp
-        J_pattern = sp.csc_matrix(
-            (np.arange(1, jsp.nnz() + 1, dtype=float), np.array(jsp.row()), np.array(jsp.colind())), shape=(ng, ocp.nz)
-        )
-        I_pattern = sp.csc_matrix((-np.ones(len(bounded)), (np.arange(len(bounded)), bounded)), shape=(len(bounded), ocp.nz))
-        A = sp.vstack([J_pattern, I_pattern], format="csc")
-        A.sort_indices()
-        # Where each Jacobian non-zero lands in A's data (tags 1..nnz; identity entries tagged -1).
-        tags = A.data.copy()
-        self._jac_slots = np.empty(jsp.nnz(), dtype=np.intp)
-        positions = np.flatnonzero(tags > 0)
-        self._jac_slots[(tags[positions] - 1).astype(np.intp)] = positions
-        self._A_data = np.where(tags > 0, 0.0, 1.0)
-        self._A = A
-        hsp = lin.hess_sp
-        P = sp.csc_matrix(
-            (np.arange(1, hsp.nnz() + 1, dtype=float), np.array(hsp.row()), np.array(hsp.colind())), shape=(ocp.nz, ocp.nz)
-        )
-        P.sort_indices()
-        self._hess_slots = np.empty(hsp.nnz(), dtype=np.intp)
-        self._hess_slots[(P.data - 1).astype(np.intp)] = np.arange(len(P.data))
-        self._P_data = np.zeros(len(P.data))
-        self._P = P
-        self._ng = ng
-        self._solver: osqp.OSQP | None = None
-        self._y: np.ndarray | None = None
-        self._dual_shift = self._shift_map(ocp, bounded)
-
-    @staticmethod
-    def _shift_map(ocp: Ocp, bounded: np.ndarray) -> np.ndarray:
-        """For each constraint row, the row that held the same constraint one stage later (the last stage keeps its own)."""
-        per = ocp.nx + ocp.n_nonlinear
-        rows = [min(k + 1, ocp.N - 1) * per + j for k in range(ocp.N) for j in range(per)]
-        stride = ocp.nx + ocp.nu
-        position = {int(v): i for i, v in enumerate(bounded)}
-        ng = len(rows)
-        for v in bounded:
-            rows.append(ng + position.get(int(v) + stride, position[int(v)]))
-        return np.asarray(rows, dtype=np.intp)
-
-    def reset(self) -> None:
-        self._y = None
-
-    def solve(self, guess: np.ndarray, lbz: np.ndarray, ubz: np.ndarray, shift: bool) -> tuple[np.ndarray, int, str, bool]:
-        lin, b = self.lin, self._bounded
-        self._A_data[self._jac_slots] = lin.jac
-        self._P_data[self._hess_slots] = lin.hess
-        lb = np.concatenate([self.ocp.lbg - lin.g, lbz[b] - guess[b]])
-        ub = np.concatenate([self.ocp.ubg - lin.g, ubz[b] - guess[b]])
+        self._z_in[:] = guess
+        self._p_in[:] = params.vector()
+        self._trigger()
+        self._A_data[self._jac_slots] = self._jac_nz
+        self._P_data[self._hess_slots] = self._hess_nz
+        grad = self._grad
+        lb = self._lb.copy()
+        ub = self._ub.copy()
+        lb[: self._ng] -= self._const
+        ub[: self._ng] -= self._const
         if self._solver is None:
-            s = self.ocp.settings
-            P, A = self._P.copy(), self._A.copy()
-            P.data[:] = self._P_data
-            A.data[:] = self._A_data
-            self._solver = osqp.OSQP()
-            # Fixed adaptive-rho interval and iteration cap: solves are deterministic (no timing heuristics).
-            self._solver.setup(
-                P, lin.grad.copy(), A, lb, ub,
-                verbose=False, warm_starting=True, polishing=False, adaptive_rho_interval=25,
-                max_iter=s.osqp_max_iter, eps_abs=s.osqp_eps, eps_rel=s.osqp_eps, check_termination=10,
-            )
+            self._setup(lb, ub, grad)
         else:
-            self._solver.update(q=lin.grad, l=lb, u=ub, Px=self._P_data, Ax=self._A_data)
-        if self._y is not None:
-            self._solver.warm_start(x=np.zeros(self.ocp.nz), y=self._y[self._dual_shift] if shift else self._y)
+            self._solver.update(q=grad, l=lb, u=ub, Px=self._P_data, Ax=self._A_data)
+        assert self._solver is not None
+        if self._z is not None and self._y is not None:
+            self._solver.warm_start(x=guess, y=self._y[self._dual_shift] if shift_duals else self._y)
         res = self._solver.solve(raise_error=False)
+        status = res.info.status_val
+        solve_ms = 1e3 * (time.perf_counter() - t0)
         # "Solved inaccurate" (tolerances met only loosely) is still a usable RTI step; the linearisation
         # error of one iteration is larger than OSQP's shortfall.
-        ok = res.info.status_val in (osqp.SolverStatus.OSQP_SOLVED, osqp.SolverStatus.OSQP_SOLVED_INACCURATE)
-        if ok:
-            self._y = np.array(res.y)
-        return np.array(res.x), int(res.info.iter), str(res.info.status), bool(ok)
-
-
-class _ConicBackend:
-    """A CasADi ``conic`` QP solver, called through a zero-copy buffer."""
-
-    def __init__(self, ocp: Ocp, lin: _Linearisation, qp: QpSolver) -> None:
-        self.ocp, self.lin = ocp, lin
-        N = ocp.N
-        opts: dict[str, Any] = {"error_on_fail": False}
-        if qp is QpSolver.HPIPM:
-            opts.update(
-                N=N,
-                nx=[ocp.nx] * (N + 1),
-                nu=[ocp.nu] * N + [0],
-                ng=[ocp.n_nonlinear] * N + [0],
-                inf=CONIC_INF,
-                hpipm={"mode": "speed", "iter_max": ocp.settings.qp_max_iter, "warm_start": 0},
-            )
-        elif qp is QpSolver.QPOASES:
-            opts.update(printLevel="none", sparse=True)
-        elif qp is QpSolver.PROXQP:
-            opts.update(proxqp={"max_iter": ocp.settings.qp_max_iter})
-        self.fn = ca.conic(f"nmpc_qp_{qp.value}", qp.value, {"h": lin.hess_sp, "a": lin.jac_sp}, opts)
-        self._inf = CONIC_INF if qp is QpSolver.HPIPM else np.inf
-        nz, ng = ocp.nz, ocp.g.shape[0]
-        self._lba, self._uba = np.zeros(ng), np.zeros(ng)
-        self._lbx, self._ubx = np.zeros(nz), np.zeros(nz)
-        self._x = np.zeros(nz)
-        self._cost = np.zeros(1)
-        self._lam_a, self._lam_x = np.zeros(ng), np.zeros(nz)
-        inputs = {
-            "h": lin.hess, "g": lin.grad, "a": lin.jac, "lba": self._lba, "uba": self._uba, "lbx": self._lbx, "ubx": self._ubx,
-            "x0": np.zeros(nz), "lam_x0": np.zeros(nz), "lam_a0": np.zeros(ng), "q": np.zeros(0), "p": np.zeros(0),
-        }
-        outputs = {"x": self._x, "cost": self._cost, "lam_a": self._lam_a, "lam_x": self._lam_x}
-        self._args = [memoryview(inputs[self.fn.name_in(i)]) for i in range(self.fn.n_in())]
-        self._res = [memoryview(outputs[self.fn.name_out(i)]) for i in range(self.fn.n_out())]
-
-    def _call(self) -> dict[str, Any]:
-        """Evaluate through a fresh zero-copy buffer (a buffer kept across calls carries stale state of CasADi's
-        HPIPM interface into the next solve: found by comparing against ordinary calls); returns the stats."""
-        buf, trigger = self.fn.buffer()
-        for i, view in enumerate(self._args):
-            buf.set_arg(i, view)
-        for i, view in enumerate(self._res):
-            buf.set_res(i, view)
-        trigger()
-        return buf.stats()
-
-    def reset(self) -> None:
-        """Nothing is carried between solves."""
-
-    def solve(self, guess: np.ndarray, lbz: np.ndarray, ubz: np.ndarray, shift: bool) -> tuple[np.ndarray, int, str, bool]:
-        ocp, lin, inf = self.ocp, self.lin, self._inf
-        np.clip(ocp.lbg - lin.g, -inf, inf, out=self._lba)
-        np.clip(ocp.ubg - lin.g, -inf, inf, out=self._uba)
-        np.clip(lbz - guess, -inf, inf, out=self._lbx)
-        np.clip(ubz - guess, -inf, inf, out=self._ubx)
-        stats = self._call()
-        ok = bool(stats.get("success", False))
-        return self._x.copy(), int(stats.get("iter_count", -1)), str(stats.get("return_status", "")), ok
+        usable = (osqp.SolverStatus.OSQP_SOLVED, osqp.SolverStatus.OSQP_SOLVED_INACCURATE)
+        ok = status in usable and np.all(np.isfinite(res.x))
+        if not ok:
+            return OcpSolution(SolveStatus.FAILED, None, None, None, solve_ms, int(res.info.iter), str(res.info.status))
+        z = np.array(res.x)
+        self._z, self._y = z, np.array(res.y)
+        x, u, s = ocp.unpack(z)
+        return OcpSolution(SolveStatus.OK, x, u, s, solve_ms, int(res.info.iter), str(res.info.status))

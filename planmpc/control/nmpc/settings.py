@@ -9,7 +9,7 @@ from enum import Enum
 class SolveMode(str, Enum):
     """How each NMPC step is solved."""
 
-    RTI = "rti"  # real-time iteration: one Gauss-Newton linearisation, one QP solve, warm started
+    RTI = "rti"  # real-time iteration: one linearisation, one OSQP solve, warm started
     CONVERGED = "converged"  # ipopt to convergence on the nonlinear problem (a prebuilt nlpsol)
     OPTI = "opti"  # the same OCP written with casadi.Opti and ipopt: the straightforward baseline
 
@@ -22,32 +22,17 @@ class NmpcSettings:
     ----------
     horizon : stages N
     dt : stage length (s); horizon * dt is the look-ahead (1.5 s by default)
-    substeps : RK4 steps per stage of the prediction
-    q_e : weight of the lateral offset from the path (1/m^2)
-    q_chi : weight of the heading error (1/rad^2)
-    q_v : weight of the speed's deviation from the preference ((s/m)^2): small against q_e,
-        so that the path comes first and the speed gives way
-    q_omega : weight of the yaw rate's deviation from the plan's (a weak preference)
-    q_lag : weight of the progress's lag behind the plan's progress (a weak preference: it gives
-        the progress direction curvature, so the QP is well conditioned, without chasing a clock)
-    q_goal : weight of the progress against the goal on the stages after the plan has ended at rest there
-        (so that the robot settles at the goal rather than trading progress for lateral error)
-    q_end : weight of progress past the stopping point (the path's end when it ends at rest)
-    r_a, r_alpha : weights of the inputs' deviation from the plan's accelerations
+    q_lat, q_lon : lateral / longitudinal position error weights (1/m^2)
+    q_heading : heading error weight (1/rad^2)
+    q_v, q_omega : speed and yaw-rate error weights
+    q_curvature : weight of the curvature error omega - v kappa
+    r_a, r_alpha : weights of the inputs' deviation from the reference accelerations
     r_da, r_dalpha : input-rate weights (smoothness between stages)
-    r_split : weight pulling the lateral-force split towards equal friction use where it is free
     terminal_factor : multiplies the state weights at the last stage
     slack_l1, slack_l2 : penalties of the friction-constraint slack (exact L1 plus quadratic)
-    mu_margin : the friction circle uses mu_margin * mu (a safety factor on the belief)
+    mu_margin : the friction circle uses mu_margin * mu (a safety factor on the estimate)
     v_min : lowest speed the NMPC may plan (m/s; slightly negative lets it settle at the goal)
     sideslip : predict the tyres' sideslip near the friction limit (see :func:`.ocp.sideslip_velocity`)
-    rti_max_iterations : Gauss-Newton iterations per RTI step at most: more than one only while the new
-        solution violates the nonlinear constraints by more than rti_violation (e.g. just after the
-        friction belief dropped)
-    rti_violation : violation (constraint units: m for the dynamics, friction use squared for the
-        friction rows) below which one iteration is enough
-    qp_solver : the QP solver of the real-time iteration (:class:`.rti.QpSolver`: hpipm, osqp, daqp, ...)
-    qp_max_iter : iteration cap of the interior-point QP solvers (HPIPM, proxqp)
     osqp_max_iter : OSQP iteration cap of one RTI solve (a fixed cap keeps runs deterministic)
     osqp_eps : OSQP absolute and relative tolerance
     ipopt_max_iter : ipopt iteration cap of one converged solve
@@ -56,30 +41,23 @@ class NmpcSettings:
 
     horizon: int = 20
     dt: float = 0.075
-    substeps: int = 1
-    q_e: float = 800.0
-    q_chi: float = 20.0
+    q_lat: float = 800.0
+    q_lon: float = 40.0
+    q_heading: float = 20.0
     q_v: float = 4.0
     q_omega: float = 0.2
-    q_lag: float = 1.0
-    q_goal: float = 200.0
-    q_end: float = 2000.0
+    q_curvature: float = 10.0
     r_a: float = 0.4
     r_alpha: float = 0.1
     r_da: float = 2.0
     r_dalpha: float = 0.5
-    r_split: float = 1.0
     terminal_factor: float = 5.0
-    slack_l1: float = 30.0
-    slack_l2: float = 1000.0
+    slack_l1: float = 300.0
+    slack_l2: float = 100.0
     mu_margin: float = 0.85
     v_min: float = -0.1
     sideslip: bool = True
-    rti_max_iterations: int = 3
-    rti_violation: float = 0.05
-    qp_solver: str = "hpipm"
-    qp_max_iter: int = 50
-    osqp_max_iter: int = 1000
+    osqp_max_iter: int = 400
     osqp_eps: float = 2e-5
     ipopt_max_iter: int = 100
     failures_before_fallback: int = 5

@@ -1,26 +1,20 @@
-"""The NMPC path follower: from the body estimate to wheel-speed references, with failure handling.
+"""The NMPC path tracker: from the body estimate to wheel-speed references, with failure handling.
 
-Every ``settings.dt`` seconds the tracker projects the estimated pose onto the
-path (progress ``s``, lateral offset ``e``), gives the OCP the path ahead
-(:func:`.horizon.path_window`), the speed preference from its velocity plan
-(:func:`.horizon.speed_preference`), the friction belief at each stage's
-predicted progress and the mass properties with the loads on board, and
-solves (RTI by default). Its output is a :class:`WheelPlan`: speed and yaw
-rate ramps over the horizon, read by the low level at every control period as
+Every ``settings.dt`` seconds the tracker takes the horizon reference from its
+trajectory (by progress, :mod:`.reference`), passes the friction estimate at
+each stage's arc length and the mass properties with the loads on board, and
+solves (RTI by default). Its output is a :class:`WheelPlan`: speed and yaw rate
+ramps over the horizon, read by the low level at every control period as
 wheel-speed references.
-
-The first solve (and the first after a reset) linearises at a roll-out of the
-preference along the path; later ones at the previous solution moved one
-stage ahead.
 
 Failure handling (never an unchecked command):
 
-- a failed solve keeps the previous plan (the previous solution, read at the
-  current time);
+- a failed solve keeps the previous plan, which is the previous solution
+  shifted in time (the low level reads it at the current time);
 - after ``failures_before_fallback`` consecutive failures the rest of the path
   is re-timed by the fallback planner (the optimal planner at the friction
-  belief, given by the caller), the solver is reset, and until the next
-  successful solve the low level follows the new plan's wheel speeds;
+  estimate, given by the caller), the solver is reset, and until the next
+  successful solve the low level follows the new trajectory's wheel speeds;
 - with no usable plan at all, the references ramp down to a stop at a_max;
 - references are finite and clipped to the motors' no-load speed.
 """
@@ -37,12 +31,10 @@ from numpy.typing import NDArray
 from ...body import MassProperties
 from ...planning.trajectory import Trajectory
 from ...problem import Problem
-from ...quasistatic import GRAVITY
-from ...sim.tracker import PathTracker
 from ..estimator import BodyEstimate
 from .converged import IpoptSolver, OptiBaseline
-from .horizon import path_window, speed_preference
-from .ocp import Ocp
+from .ocp import Ocp, OcpParams, mass_vector
+from .reference import horizon_reference
 from .rti import RtiSolver
 from .settings import NmpcSettings, SolveMode
 from .solution import OcpSolution
@@ -51,20 +43,9 @@ FloatArray = NDArray[np.float64]
 
 #: Command and estimate differing by more than this (m/s, rad/s) restart the NMPC from the estimate.
 RESYNC_SPEED, RESYNC_YAW_RATE = 0.5, 0.7
-#: Projection window behind / ahead of the last progress (m).
-WINDOW_BEHIND, WINDOW_AHEAD = 0.5, 2.0
-#: The robot counts as at the goal within this fraction of the problem's goal tolerance of the path's end.
-GOAL_FRACTION = 0.8
-#: Below this speed (m/s), within this fraction of the goal tolerance of the goal, with the plan ended,
-#: the robot holds still.
-HOLD_SPEED, HOLD_FRACTION = 0.05, 0.5
-#: Progress (m) past the path's end at which the NMPC's overrun penalty starts to rise.
-END_OVERRUN = 0.05
 
 #: Fallback re-timing: (s, v) -> trajectory on the full path, or None.
 Fallback = Callable[[float, float], Trajectory | None]
-#: Friction belief along the path: arc lengths (m) -> mu, vectorised.
-MuAlong = Callable[[FloatArray], FloatArray]
 
 
 @dataclass(frozen=True)
@@ -144,14 +125,14 @@ class TrackerStats:
 
 
 class NmpcTracker:
-    """Path following by NMPC, re-solved every ``settings.dt`` seconds.
+    """Path tracking by NMPC, re-solved every ``settings.dt`` seconds.
 
     Parameters
     ----------
     problem
         The problem (robot, limits, path).
-    plan
-        The velocity plan whose speeds are the preference (on the problem's full path).
+    reference
+        The trajectory to follow (on the problem's full path).
     settings
         NMPC settings.
     mode
@@ -168,7 +149,7 @@ class NmpcTracker:
     def __init__(
         self,
         problem: Problem,
-        plan: Trajectory,
+        reference: Trajectory,
         settings: NmpcSettings = NmpcSettings(),
         mode: SolveMode = SolveMode.RTI,
         fallback: Fallback | None = None,
@@ -179,62 +160,56 @@ class NmpcTracker:
         self.settings = settings
         self.mode = mode
         self.ocp = ocp or Ocp(problem.robot, problem.limits, settings)
-        mode = SolveMode(mode)
-        self.solver: RtiSolver | IpoptSolver | OptiBaseline = (
-            RtiSolver(self.ocp, settings.qp_solver) if mode is SolveMode.RTI
-            else IpoptSolver(self.ocp) if mode is SolveMode.CONVERGED
-            else OptiBaseline(self.ocp)
-        )
+        solvers = {SolveMode.RTI: RtiSolver, SolveMode.CONVERGED: IpoptSolver, SolveMode.OPTI: OptiBaseline}
+        self.solver = solvers[SolveMode(mode)](self.ocp)
         self.fallback = fallback
         self.time_budget_ms = time_budget_ms
-        self.plan_trajectory = plan
+        self.reference = reference
+        self.reference_start = 0.0
         self.stats = TrackerStats()
-        self.s = float(plan.s0[0])
+        self.s = float(reference.s0[0])
         self.lateral = 0.0
         self.t_next = -math.inf
         self.plan: WheelPlan | None = None
-        self.last: OcpSolution | None = None
         self._u_prev = np.zeros(2)
         self._consecutive = 0
-        self._warm = False
-        self._open_loop: tuple[float, Trajectory] | None = None
         robot = problem.robot
         self._wheel_max = 0.98 * robot.motor.no_load_speed
-        self._path = PathTracker(problem.path, WINDOW_BEHIND, WINDOW_AHEAD)
-        self._end = problem.path.end
-        self._p = np.zeros(self.ocp.np)
-        # Stop at the path's end (the penalty rises from END_OVERRUN past it), unless the path ends at speed.
-        self._s_end = problem.path.length + END_OVERRUN if problem.v_end <= 0 else problem.path.length + 1e3
-        lim = problem.limits
-        self._look_ahead = max(lim.v_max, 0.5) * settings.horizon * settings.dt * 1.3 + 0.3
 
-    def set_plan(self, plan: Trajectory) -> None:
-        """Prefer the speeds of a new velocity plan (e.g. re-timed at a new friction belief) from now on."""
-        self.plan_trajectory = plan
-        self._open_loop = None
+    def set_reference(self, trajectory: Trajectory, t: float) -> None:
+        """Follow a new trajectory (e.g. replanned at a new friction estimate), starting at time ``t`` (s)."""
+        self.reference = trajectory
+        self.reference_start = t
         self.t_next = -math.inf  # solve at once
 
     @property
-    def plan_time_left(self) -> float:
-        """Time (s) the velocity plan still has from the robot's progress to its end."""
-        traj = self.plan_trajectory
-        return float(traj.duration - traj.time_at_s(self.s))
+    def reference_end(self) -> float:
+        """Time (s) at which the current reference ends, on the controller's clock."""
+        return self.reference_start + self.reference.duration
 
-    def update(self, t: float, est: BodyEstimate, mu_along: MuAlong, props: MassProperties, resync: bool = False) -> None:
+    def update(
+        self,
+        t: float,
+        est: BodyEstimate,
+        mu_at: Callable[[FloatArray], FloatArray],
+        props: MassProperties,
+        resync: bool = False,
+    ) -> None:
         """Solve if one is due at time ``t`` (s).
 
         The initial state is the estimated pose with the *commanded* speed and
         yaw rate (the previous plan read at t): the low level tracks those, and
         starting each solve from the measured ones would hide the low level's lag
-        and stall every ramp. ``resync`` or a large mismatch starts from the
+        and stall every ramp. ``resync`` (e.g. while the wheels slip: then the
+        command is not what the body does) or a large mismatch starts from the
         estimated speed and yaw rate instead.
 
         Parameters
         ----------
         est
             The body estimate now.
-        mu_along
-            Friction belief at arc lengths (m), vectorised.
+        mu_at
+            Friction estimate at arc lengths (m), vectorised.
         props
             Mass properties with the loads on board.
         resync
@@ -242,11 +217,11 @@ class NmpcTracker:
         """
         if t + 1e-12 < self.t_next:
             return
+        self.t_next = t + self.settings.dt
         cfg = self.settings
-        self.t_next = t + cfg.dt
-        path = self.problem.path
-        s, lateral = self._project(est.x, est.y)
-        self.s, self.lateral = s, lateral
+        pose = np.array([est.x, est.y, est.heading])
+        ref = horizon_reference(self.reference, pose, self.s, cfg.horizon, cfg.dt)
+        self.s, self.lateral = ref.s, ref.lateral
         if self.plan is None:
             v0, w0 = est.u, est.r
         else:
@@ -254,107 +229,39 @@ class NmpcTracker:
             if resync or abs(v0 - est.u) > RESYNC_SPEED or abs(w0 - est.r) > RESYNC_YAW_RATE:
                 v0, w0 = est.u, est.r
                 self.stats.resyncs += 1
-        near = math.hypot(est.x - self._end.x, est.y - self._end.y) <= HOLD_FRACTION * self.problem.sim.goal_tolerance
-        settled = abs(est.u) < HOLD_SPEED and near
-        if settled and self.problem.v_end <= 0 and self.plan_time_left <= 0.0:
-            # The plan has ended and the robot is at the goal, nearly at rest: hold still (turning on the
-            # spot to fix the heading would only keep it from coming to rest).
-            self._stop(t, est)
-            return
-        h_path = float(path.at(min(s, path.length)).heading)
-        heading = est.heading + 2.0 * math.pi * round((h_path - est.heading) / (2.0 * math.pi))
-        x0 = np.array([s, lateral, heading, v0, w0, *self._u_prev])
-        pref = speed_preference(self.plan_trajectory, s, cfg.horizon, cfg.dt)
-        window = path_window(path, s, self._look_ahead)
-        last = self.solver.last_z if self._warm else None
-        guess = self.ocp.shifted(last) if last is not None else self._guess(x0, pref.s, pref.v, pref.a, pref.alpha)
-        s_stages = guess[self.ocp.ix[:-1, 0]]
-        mu = np.asarray(mu_along(s_stages), dtype=float)
-        p = self.ocp.layout.pack(
-            {
-                "mu": mu,
-                "mass": (props.mass, *props.cog, props.yaw_inertia),
-                "path": window.path,
-                "junction_s": window.junction_s,
-                "junction_dkappa": window.junction_dkappa,
-                "v_pref": np.maximum(pref.v, 0.0),
-                "omega_pref": pref.omega,
-                "s_pref": pref.s,
-                "lag_weight": np.sqrt(np.where(pref.ended & (self._s_end <= path.length + 1.0), cfg.q_goal, cfg.q_lag)),
-                "a_pref": pref.a,
-                "alpha_pref": pref.alpha,
-                "s_end": self._s_end,
-            },
-            out=self._p,
+        x0 = np.array([est.x, est.y, est.heading, v0, w0])
+        mu = np.asarray(mu_at(ref.s_stages[:-1]), dtype=float)
+        params = OcpParams(
+            x0, self._u_prev, mu, mass_vector(props.mass, props.cog, props.yaw_inertia), ref.x, ref.u, ref.kappa
         )
-        sol = self.solver.solve(p, x0, guess)
-        self.last = sol
+        sol = self.solver.solve(params)
         self.stats.solves += 1
         self.stats.solve_ms.append(sol.solve_ms)
         late = self.time_budget_ms is not None and sol.solve_ms > self.time_budget_ms
         if sol.ok and not late and np.all(np.isfinite(sol.x)) and np.all(np.isfinite(sol.u)):
             self.plan = WheelPlan.from_solution(t, cfg.dt, sol)
-            self._u_prev = sol.u[0, :2].copy()
+            self._u_prev = sol.u[0].copy()
             self._consecutive = 0
-            self._warm = True
-            self._open_loop = None
             return
         self.stats.failures += 1
         self._consecutive += 1
         if self._consecutive >= cfg.failures_before_fallback:
-            self._fall_back(t, est)
+            self._fall_back(t, est, ref.t)
         elif self.plan is None or t >= self.plan.t_end:
             self._stop(t, est)
 
-    def _project(self, x: float, y: float) -> tuple[float, float]:
-        """(s, e) of a point: the path's projection, continued along the end's tangent past the end.
-
-        The OCP's path continues straight (with its last curvature) past the end,
-        so a robot that overshoots the goal is behind it on that continuation, not
-        beside the end point.
-        """
-        s, lateral = self._path.project(x, y, self.s)
-        length = self.problem.path.length
-        if s >= length - 1e-9:
-            end = self._end
-            dx, dy = x - end.x, y - end.y
-            c, sn = math.cos(end.heading), math.sin(end.heading)
-            along = c * dx + sn * dy
-            if along > 0.0:
-                return length + along, -sn * dx + c * dy
-        return s, lateral
-
-    def _guess(self, x0: FloatArray, s_pref: FloatArray, v: FloatArray, a: FloatArray, alpha: FloatArray) -> FloatArray:
-        """A roll-out of the preference along the path: on it, at the plan's speeds, from the measured state."""
-        path = self.problem.path
-        ocp = self.ocp
-        s = x0[0] + np.concatenate([[0.0], np.cumsum(0.5 * (v[1:] + v[:-1]) * self.settings.dt)])
-        s = np.minimum(s, path.length)
-        pts = path.at(s)
-        kappa = path.curvatures[path.section_index(s)]
-        heading = pts.heading + (x0[2] - float(pts.heading[0]))
-        a_prev = np.concatenate([[x0[5]], a])
-        alpha_prev = np.concatenate([[x0[6]], alpha])
-        x = np.column_stack([s, np.full(len(s), x0[1]), heading, v, v * kappa, a_prev, alpha_prev])
-        x[0] = x0
-        eta = 0.5 * v[:-1] ** 2 * kappa[:-1] / GRAVITY
-        u = np.column_stack([a, alpha, eta, np.zeros(len(a))])
-        return ocp.pack(x, u)
-
-    def _fall_back(self, t: float, est: BodyEstimate) -> None:
+    def _fall_back(self, t: float, est: BodyEstimate, t_ref: float) -> None:
         self.stats.fallbacks += 1
         self._consecutive = 0
         self.solver.reset()
-        self._warm = False
         new = self.fallback(self.s, max(est.u, 0.0)) if self.fallback is not None else None
         if new is None:
             self._stop(t, est)
             return
-        self.plan_trajectory = new
+        self.reference, self.reference_start = new, t
         self.plan = WheelPlan.from_trajectory(t, self.settings.dt, new, 0.0, self.settings.horizon)
 
     def _stop(self, t: float, est: BodyEstimate) -> None:
-        """Brake to rest at the limits from the estimated motion."""
         self.stats.stops += 1
         lim = self.problem.limits
         self.plan = WheelPlan.stop(t, est.u, est.r, lim.a_max, lim.alpha_max, self.settings.dt, self.settings.horizon)
@@ -375,5 +282,5 @@ class NmpcTracker:
 
     @property
     def at_goal(self) -> bool:
-        """The progress has reached the end of the path (within most of the goal tolerance)."""
-        return self.s >= self.problem.path.length - GOAL_FRACTION * self.problem.sim.goal_tolerance
+        """The progress has reached the end of the path."""
+        return self.s >= self.problem.path.length - 1e-3
