@@ -13,6 +13,7 @@ within 10 %).
 
 from __future__ import annotations
 
+from ..control.nmpc.settings import NmpcSettings
 from ..loader import load_problem
 from ..sim.simulator import simulate
 from .harness import BenchResult, progress
@@ -32,13 +33,14 @@ def _entry(name: str, problem: str, mode: str, baseline: BenchResult | None = No
     return BenchResult(name, m.median_ms, m.p95_ms, m.solves, baseline=baseline.name, ratio=ratio, note=note), r.error_rms
 
 
+
 def run(quick: bool) -> list[BenchResult]:
     """RTI, converged and Opti per-step times in closed loop."""
     results: list[BenchResult] = []
     for problem in PROBLEMS[:1] if quick else PROBLEMS:
         opti, _ = _entry(f"NMPC Opti + ipopt (baseline), {problem}", problem, "opti")
         converged, rms_conv = _entry(f"NMPC converged ipopt, {problem}", problem, "converged", opti)
-        rti, rms_rti = _entry(f"NMPC RTI (OSQP), {problem}", problem, "rti", opti)
+        rti, rms_rti = _entry(f"NMPC RTI ({NmpcSettings().qp_solver.upper()}), {problem}", problem, "rti", opti)
         rti = BenchResult(
             rti.name, rti.median_ms, rti.p95_ms, rti.runs, rti.baseline, rti.ratio,
             rti.note + f"; RMS {100 * (rms_rti / rms_conv - 1):+.1f}% against converged",
