@@ -139,7 +139,7 @@ def build_controller(
 
     The high level takes ``nmpc_mode`` (a :class:`~.nmpc.settings.SolveMode` value),
     ``nmpc_settings`` (:class:`~.nmpc.settings.NmpcSettings`), ``replan`` (False: never re-time the
-    reference when the belief changes) and, for ``combined``, ``belief_settings``
+    reference, neither when the belief changes nor as the fallback after failed solves) and, for ``combined``, ``belief_settings``
     (:class:`~.friction_belief.BeliefSettings`) and ``slip_overrides`` (fields of
     :class:`~.slip.SlipSettings` replaced in the problem's detector settings). The ablations of a
     mechanism (the tests' and the tuning's) go through these options.
