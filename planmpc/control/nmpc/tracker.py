@@ -38,7 +38,6 @@ from ...body import MassProperties
 from ...planning.trajectory import Trajectory
 from ...problem import Problem
 from ... import tyre_law
-from ...tyre_law import rim_speed
 from ...quasistatic import GRAVITY, body_contact_forces
 from ...sim.tracker import PathTracker
 from ..estimator import BodyEstimate
@@ -417,7 +416,7 @@ class NmpcTracker:
         ur, ul = v + omega * half, v - omega * half
         if plan.slip_r is not None and plan.slip_l is not None:
             k = plan.stage(t)
-            ur, ul = float(rim_speed(ur, plan.slip_r[k])), float(rim_speed(ul, plan.slip_l[k]))
+            ur, ul = float(tyre_law.rim_speed(ur, plan.slip_r[k])), float(tyre_law.rim_speed(ul, plan.slip_l[k]))
         wr = ur / robot.wheel_radius
         wl = ul / robot.wheel_radius
         lim = self._wheel_max
