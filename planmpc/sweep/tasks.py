@@ -38,6 +38,8 @@ import numpy as np
 TRACK_DECIMATION = 5
 #: Entry states equal to this many decimals (SI units) share a bound.
 ENTRY_DECIMALS = 4
+#: ipopt's settings for the second try at a bound whose first solve failed.
+RETRY_OPTIONS: dict[str, Any] = {"max_iter": 3000, "tol": 1e-6}
 
 
 @dataclass(frozen=True)
@@ -133,22 +135,22 @@ def _finite(value: float | None) -> float | None:
 def bound_record(problem: Any, entry: Any) -> dict[str, Any]:
     """The run's bounds from ``entry``: the robot's and the point mass's, value (m), status, message, model.
 
-    The robot bound is the planners' quasi-static model without sideslip (``sideslip="none"``), the
-    tightest of :mod:`planmpc.clairvoyant`'s robot models, keeping the problem's motion limits as the
-    controllers do (``motion_limits``: yaw acceleration and rate, speed; no yaw-rate steps); where no
-    motion of that model starts from the run's state (it already needs more than the floor gives, so
-    the robot must slide), the free-sliding relaxation (``"free"``), which always has one. ``model``
-    says which.
+    The robot bound is the free-sliding relaxation (``sideslip="free"``, physics only: no motion
+    limits), the one robot model of :mod:`planmpc.clairvoyant` that is a relaxation of the plant,
+    whose tyres slip: the planners' no-slip model (``"none"``) is tighter but real runs beat it by
+    a few millimetres where they slide, so it is no bound. When ipopt fails, the program is solved
+    once more with :data:`RETRY_OPTIONS` (more iterations, a looser tolerance); ``model`` says
+    ``"free"`` or ``"free-retry"``.
     """
     from ..clairvoyant import clairvoyant_bound, pointmass_bound
     from ..clairvoyant.window import BoundOptions
 
     try:
-        model = "none"
-        robot = clairvoyant_bound(problem, entry=entry, options=BoundOptions(sideslip="none", motion_limits=True))
-        if robot.value is None:
-            model = "free"
-            robot = clairvoyant_bound(problem, entry=entry, options=BoundOptions(sideslip="free", motion_limits=True))
+        model = "free"
+        robot = clairvoyant_bound(problem, entry=entry, options=BoundOptions(sideslip="free"))
+        if robot.status.value == "failed":
+            model = "free-retry"
+            robot = clairvoyant_bound(problem, entry=entry, options=BoundOptions(sideslip="free", **RETRY_OPTIONS))
         point = pointmass_bound(problem, entry=entry)
     except Exception as exc:  # noqa: BLE001 - a bound that raises is recorded as failed
         return {"bound": None, "pointmass": None, "status": "failed", "message": f"{type(exc).__name__}: {exc}".replace("\n", " ")}

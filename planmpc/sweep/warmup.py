@@ -37,4 +37,4 @@ def compile_models(scenarios: Sequence[ScenarioRef], controllers: Sequence[str])
             from ..control.nmpc.rti import RtiSolver
             from ..control.nmpc.settings import NmpcSettings
 
-            RtiSolver(Ocp(problem.robot, problem.limits, NmpcSettings()))
+            RtiSolver(Ocp.shared(problem.robot, problem.limits, NmpcSettings()))

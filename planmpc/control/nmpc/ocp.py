@@ -69,6 +69,8 @@ parameters are named (:func:`parameter_layout`, a :class:`~.layout.Layout`).
 
 from __future__ import annotations
 
+import functools
+
 from typing import Any
 
 import casadi as ca
@@ -284,6 +286,11 @@ class Ocp:
             ubz[self.iu[k]] = (limits.a_max, limits.alpha_max, 2.0, np.inf)
         self.lbz, self.ubz = lbz, ubz
 
+    @staticmethod
+    def shared(robot: Robot, limits: Limits, settings: NmpcSettings) -> "Ocp":
+        """The OCP for these arguments, built once per process (see :func:`_shared_ocp`)."""
+        return _shared_ocp(robot, limits, settings)
+
     def bounds(self, x0: FloatArray) -> tuple[FloatArray, FloatArray]:
         """The simple bounds of z with the initial state fixed at ``x0`` (nx,)."""
         lbz, ubz = self.lbz.copy(), self.ubz.copy()
@@ -359,3 +366,15 @@ class Ocp:
     def parameters(self, p: FloatArray) -> dict[str, FloatArray]:
         """A numeric parameter vector's blocks by name."""
         return self.layout.split(p)
+
+
+@functools.lru_cache(maxsize=8)
+def _shared_ocp(robot: Robot, limits: Limits, settings: NmpcSettings) -> Ocp:
+    """One :class:`Ocp` per (robot, limits, settings) in this process.
+
+    Building the symbolic OCP takes about a second (the path-heading and sideslip expressions of
+    every RK4 stage), as long as a short closed-loop run; a sweep worker runs many scenarios of one
+    robot. The OCP is read only after construction (solvers copy what they change), so sharing it
+    is safe; the arguments are frozen dataclasses, equal when their values are.
+    """
+    return Ocp(robot, limits, settings)

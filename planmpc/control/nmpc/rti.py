@@ -33,6 +33,8 @@ from __future__ import annotations
 
 import hashlib
 import time
+from collections import OrderedDict
+from dataclasses import dataclass
 from enum import Enum
 from typing import Any
 
@@ -61,23 +63,53 @@ class QpSolver(str, Enum):
     PIQP = "piqp"
 
 
+@dataclass(frozen=True)
+class _LinearisationFunction:
+    """The function from (z_bar, p) to the QP's numbers and its sparsities, shared by every solver of one OCP."""
+
+    fn: Any
+    jac_sp: Any
+    hess_sp: Any
+
+
+#: Linearisation functions built in this process, by OCP and form (building one takes the symbolic
+#: Jacobians, a fraction of a second, and loading its compiled library): a sweep worker runs many
+#: scenarios of one robot and builds it once.
+_FUNCTIONS: OrderedDict[tuple[int, bool, bool], tuple[Ocp, _LinearisationFunction]] = OrderedDict()
+_FUNCTIONS_KEPT = 8
+
+
+def _linearisation_function(ocp: Ocp, upper: bool, compile: bool) -> _LinearisationFunction:
+    key = (id(ocp), upper, compile)
+    hit = _FUNCTIONS.get(key)
+    if hit is not None and hit[0] is ocp:
+        _FUNCTIONS.move_to_end(key)
+        return hit[1]
+    z, p = ocp.z, ocp.p
+    jac = ca.jacobian(ocp.g, z)
+    jr = ca.jacobian(ocp.residuals, z)
+    hess = ca.mtimes(jr.T, jr)
+    if upper:
+        hess = ca.triu(hess)
+    grad = ca.mtimes(jr.T, ocp.residuals) + ca.gradient(ocp.linear_cost, z)
+    # The function bakes the robot, limits and settings in: name it by them, so that the compiled
+    # library (cached on disk, see planmpc.dynamics.compile) is found again, and never confused.
+    name = hashlib.sha1(repr((type(ocp).__name__, upper, ocp.robot, ocp.limits, ocp.settings)).encode()).hexdigest()[:12]
+    fn = ca.Function(f"nmpc_rti_{name}", [z, p], [ca.vertcat(*jac.nonzeros()), ocp.g, ca.vertcat(*hess.nonzeros()), grad])
+    built = _LinearisationFunction(compiled(fn, "the NMPC's linearisation", 10) if compile else fn, jac.sparsity(), hess.sparsity())
+    # the OCP is kept with its function, so that its id is not reused by another OCP while the entry lives
+    _FUNCTIONS[key] = (ocp, built)
+    while len(_FUNCTIONS) > _FUNCTIONS_KEPT:
+        _FUNCTIONS.popitem(last=False)
+    return built
+
+
 class _Linearisation:
     """The compiled function from (z_bar, p) to the QP's numbers, bound to preallocated arrays."""
 
     def __init__(self, ocp: Ocp, upper: bool, compile: bool) -> None:
-        z, p = ocp.z, ocp.p
-        jac = ca.jacobian(ocp.g, z)
-        jr = ca.jacobian(ocp.residuals, z)
-        hess = ca.mtimes(jr.T, jr)
-        if upper:
-            hess = ca.triu(hess)
-        grad = ca.mtimes(jr.T, ocp.residuals) + ca.gradient(ocp.linear_cost, z)
-        self.jac_sp, self.hess_sp = jac.sparsity(), hess.sparsity()
-        # The function bakes the robot, limits and settings in: name it by them, so that the compiled
-        # library (cached on disk, see planmpc.dynamics.compile) is found again, and never confused.
-        key = hashlib.sha1(repr((type(ocp).__name__, upper, ocp.robot, ocp.limits, ocp.settings)).encode()).hexdigest()[:12]
-        fn = ca.Function(f"nmpc_rti_{key}", [z, p], [ca.vertcat(*jac.nonzeros()), ocp.g, ca.vertcat(*hess.nonzeros()), grad])
-        self.fn = compiled(fn, "the NMPC's linearisation", 10) if compile else fn
+        shared = _linearisation_function(ocp, upper, compile)
+        self.fn, self.jac_sp, self.hess_sp = shared.fn, shared.jac_sp, shared.hess_sp
         self._buf, self._trigger = self.fn.buffer()
         self.z = np.zeros(ocp.nz)
         self.p = np.zeros(ocp.np)

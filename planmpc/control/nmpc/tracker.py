@@ -174,7 +174,7 @@ class NmpcTracker:
     fallback
         Re-timing of the rest of the path from (s, v) for repeated failures.
     ocp
-        A prebuilt OCP for these settings (building one takes a fraction of a second).
+        A prebuilt OCP for these settings (default: :meth:`Ocp.shared`, built once per process).
     time_budget_ms
         Wall-time budget of one solve; a later solve counts as failed. None (the
         default, and in simulations) keeps runs deterministic.
@@ -193,7 +193,7 @@ class NmpcTracker:
         self.problem = problem
         self.settings = settings
         self.mode = mode
-        self.ocp = ocp or Ocp(problem.robot, problem.limits, settings)
+        self.ocp = ocp or Ocp.shared(problem.robot, problem.limits, settings)
         mode = SolveMode(mode)
         self.solver: RtiSolver | IpoptSolver | OptiBaseline = (
             RtiSolver(self.ocp, settings.qp_solver) if mode is SolveMode.RTI
