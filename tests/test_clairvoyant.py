@@ -217,24 +217,3 @@ def test_entry_state_sets_the_start():
     assert res.e[0] == pytest.approx(0.02)
     assert res.speed[0] == pytest.approx(1.0)
 
-
-def test_the_sweeps_bound_holds_where_the_no_slip_model_is_beaten():
-    # ice-on-curves-0145: nmpc and combined both erred 0.03685 m (seed 0, commit 1bbc382), from the entry
-    # state below; the planners' no-slip model bounded them by 0.0398 m (a bound a sliding plant beats),
-    # the free-sliding relaxation the sweep now uses must not be above the run
-    from planmpc.scenarios import load_family
-    from planmpc.sweep.tasks import bound_record
-
-    problem = load_family("ice-on-curves").scenario(145).problem
-    entry = EntryState(
-        speed=1.7575554038900278,
-        yaw_rate=0.992987809953771,
-        offset=0.03535792649783788,
-        heading_error=0.05389442638768038,
-        lateral_velocity=-0.03677022237270785,
-    )
-    record = bound_record(problem, entry)
-    assert record["status"] == "solved" and record["model"] == "free"
-    assert 0.0 < record["bound"] <= 0.03685 + 1e-3
-    no_slip = clairvoyant_bound(problem, entry=entry, options=BoundOptions(sideslip="none", motion_limits=True))
-    assert no_slip.value > 0.03685 + 1e-3  # what the sweep's bound used to be

@@ -38,7 +38,7 @@ def ipopt_solver(name: str, nlp: dict[str, Any], options: BoundOptions) -> Any:
         "ipopt.constr_viol_tol": options.tol,
         "ipopt.max_iter": options.max_iter,
         "ipopt.linear_solver": "mumps",
-        "ipopt.mu_strategy": "adaptive",
+        "ipopt.mu_strategy": options.mu_strategy,
         "show_eval_warnings": False,
     }
     return ca.nlpsol(name, "ipopt", nlp, opts)

@@ -100,7 +100,7 @@ def interval_capacity(problem: Problem, win: Window) -> tuple[np.ndarray, dict[s
 def solve_pointmass(problem: Problem, win: Window, options: BoundOptions, entry: EntryState | None = None) -> dict[str, Any]:
     """Solve the point-mass program on ``win``, from ``entry`` if given (the point moves as the axle midpoint)."""
     n = win.n
-    prog, built = PROGRAMS.get((n, options.tol, options.max_iter), n, options)
+    prog, built = PROGRAMS.get((n, options.tol, options.max_iter, options.mu_strategy), n, options)
     cap, table = interval_capacity(problem, win)
     a_cap = cap * win.mu * GRAVITY
     prm = np.column_stack([win.ds, win.kappa, a_cap]).T

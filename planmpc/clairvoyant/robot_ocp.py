@@ -264,7 +264,7 @@ def solve_robot(
     :func:`initial_guess`), starting from ``entry`` if given (else the plan's state): the raw solution
     and the arrays the result needs."""
     n = win.n
-    key = (_robot_key(robot), n, options.tol, options.max_iter)
+    key = (_robot_key(robot), n, options.tol, options.max_iter, options.mu_strategy)
     prog, built = PROGRAMS.get(key, robot, n, options)
     X0, lam0, C0 = guess if guess is not None else initial_guess(win)
     eps0 = float(np.max(np.abs(X0[0])))

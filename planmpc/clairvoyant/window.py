@@ -77,6 +77,9 @@ class BoundOptions:
         it moves the optimum by at most its own value at the optimum
     tol : ipopt's tolerance
     max_iter : ipopt's iteration limit
+    mu_strategy : ipopt's barrier update: ``"monotone"`` (default; on the sweeps' free-sliding bounds it
+        took a third to a half of the time of ``"adaptive"``, whose quality-function probes cost more
+        per iteration than they save here) or ``"adaptive"``
     """
 
     ds: float = 0.05
@@ -93,6 +96,7 @@ class BoundOptions:
     regularisation: float = 1e-6
     tol: float = 1e-8
     max_iter: int = 500
+    mu_strategy: Literal["monotone", "adaptive"] = "monotone"
 
 
 @dataclass(frozen=True)

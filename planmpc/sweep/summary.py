@@ -108,6 +108,7 @@ def bound_summary(records: Iterable[dict[str, Any]]) -> dict[str, Any]:
         "runs": len(rows),
         "with_bound": len(with_bound),
         "failed": sum(1 for r in rows if r.get("bound_status") == "failed"),
+        "offset_only": sum(1 for r in rows if r.get("bound_status") == "offset"),
         "beaten": len(beaten),
         "beaten_runs": [f"{r['problem']} {r['controller']} s{r['seed']}" for r in beaten[:20]],
         "bound": distribution([r["bound"] for r in with_bound]),
@@ -169,7 +170,8 @@ def summary_markdown(summary: dict[str, Any], command: str | None = None) -> str
             "",
             f"{s['scenarios']} scenarios; {b['with_bound']} of {b['runs']} runs with a clairvoyant bound from their own "
             f"state at the patch (median {_fmt(b['bound']['p50'])} m, max {_fmt(b['bound']['max'])} m)"
-            f"{'; ' + str(b['failed']) + ' bounds failed' if b['failed'] else ''}; "
+            f"{'; ' + str(b['failed']) + ' bounds failed' if b['failed'] else ''}"
+            f"{'; ' + str(b['offset_only']) + ' only the offset at the patch (no program solved)' if b.get('offset_only') else ''}; "
             f"{b['beaten']} runs beat their bound by more than {1000 * BOUND_TOLERANCE:g} mm.",
             "",
             "| controller | runs | completed | max error p50 / p90 / p99 / max (m) | excess over bound p50 / p90 / max (m) "

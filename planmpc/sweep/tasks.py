@@ -26,6 +26,7 @@ entry state rounded to :data:`ENTRY_DECIMALS`, and a bound is solved once.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import time
 from dataclasses import dataclass, field
@@ -39,7 +40,7 @@ TRACK_DECIMATION = 5
 #: Entry states equal to this many decimals (SI units) share a bound.
 ENTRY_DECIMALS = 4
 #: ipopt's settings for the second try at a bound whose first solve failed.
-RETRY_OPTIONS: dict[str, Any] = {"max_iter": 3000, "tol": 1e-6}
+RETRY_OPTIONS: dict[str, Any] = {"max_iter": 3000, "tol": 1e-6, "mu_strategy": "adaptive"}
 
 
 @dataclass(frozen=True)
@@ -139,18 +140,41 @@ def bound_record(problem: Any, entry: Any) -> dict[str, Any]:
     limits), the one robot model of :mod:`planmpc.clairvoyant` that is a relaxation of the plant,
     whose tyres slip: the planners' no-slip model (``"none"``) is tighter but real runs beat it by
     a few millimetres where they slide, so it is no bound. When ipopt fails, the program is solved
-    once more with :data:`RETRY_OPTIONS` (more iterations, a looser tolerance); ``model`` says
-    ``"free"`` or ``"free-retry"``.
+    once more with :data:`RETRY_OPTIONS` (more iterations, a looser tolerance, the other barrier
+    strategy). When that fails too, or the run is (nearly) at rest where it touches the patch (the
+    programs, posed along s, need ``ds/dt >= v_min``: a patch where the path starts), the bound is
+    the run's distance from the path at the patch, ``|entry.offset|``, which no controller can undo:
+    valid, but weaker. ``model`` says which: ``"free"``, ``"free-retry"`` or ``"entry-offset"``
+    (then ``status`` is ``"offset"`` and ``message`` says why).
     """
     from ..clairvoyant import clairvoyant_bound, pointmass_bound
     from ..clairvoyant.window import BoundOptions
 
+    state = {
+        "speed": entry.speed,
+        "yaw_rate": entry.yaw_rate,
+        "offset": entry.offset,
+        "heading_error": entry.heading_error,
+        "lateral_velocity": entry.lateral_velocity,
+    }
+
+    def offset_only(why: str) -> dict[str, Any]:
+        return {
+            "bound": abs(entry.offset), "pointmass": None, "status": "offset", "model": "entry-offset",
+            "message": f"{why}: the bound is the run's offset at the patch", "entry": state,
+        }
+
+    options = BoundOptions(sideslip="free")
+    if entry.speed < options.v_min:
+        return offset_only(f"at {entry.speed:.3g} m/s where it touches the patch, below v_min {options.v_min} m/s")
     try:
         model = "free"
-        robot = clairvoyant_bound(problem, entry=entry, options=BoundOptions(sideslip="free"))
+        robot = clairvoyant_bound(problem, entry=entry, options=options)
         if robot.status.value == "failed":
             model = "free-retry"
-            robot = clairvoyant_bound(problem, entry=entry, options=BoundOptions(sideslip="free", **RETRY_OPTIONS))
+            robot = clairvoyant_bound(problem, entry=entry, options=dataclasses.replace(options, **RETRY_OPTIONS))
+        if robot.status.value == "failed":
+            return offset_only(f"ipopt failed twice ({robot.message})")
         point = pointmass_bound(problem, entry=entry)
     except Exception as exc:  # noqa: BLE001 - a bound that raises is recorded as failed
         return {"bound": None, "pointmass": None, "status": "failed", "message": f"{type(exc).__name__}: {exc}".replace("\n", " ")}
@@ -160,13 +184,7 @@ def bound_record(problem: Any, entry: Any) -> dict[str, Any]:
         "status": getattr(robot.status, "value", str(robot.status)),
         "message": robot.message,
         "model": model,
-        "entry": {
-            "speed": entry.speed,
-            "yaw_rate": entry.yaw_rate,
-            "offset": entry.offset,
-            "heading_error": entry.heading_error,
-            "lateral_velocity": entry.lateral_velocity,
-        },
+        "entry": state,
     }
 
 
