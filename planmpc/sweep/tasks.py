@@ -39,8 +39,12 @@ import numpy as np
 TRACK_DECIMATION = 5
 #: Entry states equal to this many decimals (SI units) share a bound.
 ENTRY_DECIMALS = 4
+#: ipopt's iteration cap of the first try at a bound: most converge in 20-130 iterations (monotone barrier),
+#: and the few that do not are solved faster by the second try than by more of the first (measured on
+#: ice-on-curves 30 and 56: 500 monotone iterations, 40-65 s, without converging).
+FIRST_MAX_ITER = 150
 #: ipopt's settings for the second try at a bound whose first solve failed.
-RETRY_OPTIONS: dict[str, Any] = {"max_iter": 3000, "tol": 1e-6, "mu_strategy": "adaptive"}
+RETRY_OPTIONS: dict[str, Any] = {"max_iter": 500, "tol": 1e-6, "mu_strategy": "adaptive"}
 
 
 @dataclass(frozen=True)
@@ -139,8 +143,8 @@ def bound_record(problem: Any, entry: Any) -> dict[str, Any]:
     The robot bound is the free-sliding relaxation (``sideslip="free"``, physics only: no motion
     limits), the one robot model of :mod:`planmpc.clairvoyant` that is a relaxation of the plant,
     whose tyres slip: the planners' no-slip model (``"none"``) is tighter but real runs beat it by
-    a few millimetres where they slide, so it is no bound. When ipopt fails, the program is solved
-    once more with :data:`RETRY_OPTIONS` (more iterations, a looser tolerance, the other barrier
+    a few millimetres where they slide, so it is no bound. When ipopt fails (:data:`FIRST_MAX_ITER` iterations), the program is
+    solved once more with :data:`RETRY_OPTIONS` (more iterations, a looser tolerance, the other barrier
     strategy). When that fails too, or the run is (nearly) at rest where it touches the patch (the
     programs, posed along s, need ``ds/dt >= v_min``: a patch where the path starts), the bound is
     the run's distance from the path at the patch, ``|entry.offset|``, which no controller can undo:
@@ -164,7 +168,7 @@ def bound_record(problem: Any, entry: Any) -> dict[str, Any]:
             "message": f"{why}: the bound is the run's offset at the patch", "entry": state,
         }
 
-    options = BoundOptions(sideslip="free")
+    options = BoundOptions(sideslip="free", max_iter=FIRST_MAX_ITER)
     if entry.speed < options.v_min:
         return offset_only(f"at {entry.speed:.3g} m/s where it touches the patch, below v_min {options.v_min} m/s")
     try:
