@@ -85,6 +85,12 @@ def slip_for_force(fx: Any, fy: Any, n: Any, mu: Any, slip_stiffness: float, use
 
     The friction use is capped at ``use_cap`` < 1 (the inverse diverges at 1).
     """
+    if isinstance(fx, float) and isinstance(fy, float) and isinstance(n, float) and isinstance(mu, float):
+        # one contact, as the controllers ask every period: the same arithmetic without numpy's per-call cost
+        mag_s = float(np.hypot(fx, fy))
+        use_s = min(mag_s / (mu * max(n, 1e-9)), use_cap)
+        scale_s = slip_for_use(use_s, mu, slip_stiffness) / mag_s if mag_s > 0 else 0.0
+        return fx * scale_s, fy * scale_s
     fx, fy, n = np.asarray(fx, dtype=float), np.asarray(fy, dtype=float), np.asarray(n, dtype=float)
     mag = np.hypot(fx, fy)
     use = np.minimum(mag / (mu * np.maximum(n, 1e-9)), use_cap)
@@ -100,6 +106,10 @@ def rim_speed(ground: Any, slip: Any) -> Any:
     The slip is ``(omega R - u) / max(|omega R|, |u|)`` (the plant's definition): driving (slip along the
     motion) the rim runs ahead, ``u / (1 - |s|)``; braking it lags, ``u (1 - |s|)``.
     """
+    if isinstance(ground, float) and isinstance(slip, float):  # one wheel, every control period
+        if (slip >= 0) == (ground >= 0):
+            return ground / max(1.0 - abs(slip), 1e-3)
+        return ground * (1.0 - abs(slip))
     ground, slip = np.asarray(ground, dtype=float), np.asarray(slip, dtype=float)
     drive = (slip >= 0) == (ground >= 0)
     return np.where(drive, ground / np.maximum(1.0 - np.abs(slip), 1e-3), ground * (1.0 - np.abs(slip)))

@@ -224,8 +224,9 @@ class SlipDetector:
             return 0.0
         del self._hist[0]
         m = s.end_samples
-        first = np.mean(self._hist[:m], axis=0)
-        last = np.mean(self._hist[-m:], axis=0)
+        # column means in numpy's order of summation (row by row), without its per-call cost
+        first = [sum(col) / m for col in zip(*self._hist[:m])]
+        last = [sum(col) / m for col in zip(*self._hist[-m:])]
         r0, l0, g0, cr0, cl0, cv0, u0, v0 = first
         r1, l1, g1, cr1, cl1, cv1, u1, v1 = last
         du, dr = u1 - u0, g1 - g0
