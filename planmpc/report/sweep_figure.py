@@ -64,7 +64,7 @@ def plot_error_cdf(records: Sequence[dict[str, Any]], controllers: Sequence[str]
         ax.set_xlabel("max distance from the path (m, log scale)")
         ax.set_ylabel("share of runs with at most this error (-)")
         ax.set_title(f"{fam}: max error per run")
-        ax.legend(loc="lower right")
+        ax.legend(loc="upper left", fontsize=8)  # the CDFs rise to the upper right: the upper left stays clear
     return style.save(fig, file)
 
 
