@@ -43,7 +43,7 @@ def _ok(records: Sequence[dict[str, Any]]) -> list[dict[str, Any]]:
 def plot_error_cdf(records: Sequence[dict[str, Any]], controllers: Sequence[str], families: Sequence[str], file: str | FilePath) -> FilePath:
     """Empirical CDF of each controller's max error, one panel per family, with the bound's CDF."""
     n = len(families)
-    fig, axes = style.figure(1, n, figsize=(5.2 * n, 4.2), squeeze=False, constrained_layout=True)
+    fig, axes = style.figure(1, n, figsize=(5.2 * n, 4.9), squeeze=False, constrained_layout=True)
     for ax, fam in zip(axes[0], families):
         rec = [r for r in _ok(records) if r["family"] == fam]
         lo = 1e-3
@@ -64,7 +64,7 @@ def plot_error_cdf(records: Sequence[dict[str, Any]], controllers: Sequence[str]
         ax.set_xlabel("max distance from the path (m, log scale)")
         ax.set_ylabel("share of runs with at most this error (-)")
         ax.set_title(f"{fam}: max error per run")
-        ax.legend(loc="upper left", fontsize=8)  # the CDFs rise to the upper right: the upper left stays clear
+        ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.15), ncol=2, fontsize=8)  # below the axes: clear of every curve
     return style.save(fig, file)
 
 
