@@ -216,4 +216,3 @@ def test_entry_state_sets_the_start():
     assert res.solved
     assert res.e[0] == pytest.approx(0.02)
     assert res.speed[0] == pytest.approx(1.0)
-

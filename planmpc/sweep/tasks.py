@@ -143,24 +143,18 @@ def bound_record(problem: Any, entry: Any) -> dict[str, Any]:
     The robot bound is the free-sliding relaxation (``sideslip="free"``, physics only: no motion
     limits), the one robot model of :mod:`planmpc.clairvoyant` that is a relaxation of the plant,
     whose tyres slip: the planners' no-slip model (``"none"``) is tighter but real runs beat it by
-    a few millimetres where they slide, so it is no bound. When ipopt fails (:data:`FIRST_MAX_ITER` iterations), the program is
-    solved once more with :data:`RETRY_OPTIONS` (more iterations, a looser tolerance, the other barrier
-    strategy). When that fails too, or the run is (nearly) at rest where it touches the patch (the
+    a few millimetres where they slide, so it is no bound. When ipopt fails (:data:`FIRST_MAX_ITER`
+    iterations), the program is solved once more with :data:`RETRY_OPTIONS` (more iterations, a looser
+    tolerance, the other barrier strategy). When that fails too, or the run is (nearly) at rest where it touches the patch (the
     programs, posed along s, need ``ds/dt >= v_min``: a patch where the path starts), the bound is
     the run's distance from the path at the patch, ``|entry.offset|``, which no controller can undo:
     valid, but weaker. ``model`` says which: ``"free"``, ``"free-retry"`` or ``"entry-offset"``
     (then ``status`` is ``"offset"`` and ``message`` says why).
     """
-    from ..clairvoyant import clairvoyant_bound, pointmass_bound
+    from ..clairvoyant import BoundStatus, clairvoyant_bound, pointmass_bound
     from ..clairvoyant.window import BoundOptions
 
-    state = {
-        "speed": entry.speed,
-        "yaw_rate": entry.yaw_rate,
-        "offset": entry.offset,
-        "heading_error": entry.heading_error,
-        "lateral_velocity": entry.lateral_velocity,
-    }
+    state = dataclasses.asdict(entry)
 
     def offset_only(why: str) -> dict[str, Any]:
         return {
@@ -174,10 +168,10 @@ def bound_record(problem: Any, entry: Any) -> dict[str, Any]:
     try:
         model = "free"
         robot = clairvoyant_bound(problem, entry=entry, options=options)
-        if robot.status.value == "failed":
+        if robot.status is BoundStatus.FAILED:
             model = "free-retry"
             robot = clairvoyant_bound(problem, entry=entry, options=dataclasses.replace(options, **RETRY_OPTIONS))
-        if robot.status.value == "failed":
+        if robot.status is BoundStatus.FAILED:
             return offset_only(f"ipopt failed twice ({robot.message})")
         point = pointmass_bound(problem, entry=entry)
     except Exception as exc:  # noqa: BLE001 - a bound that raises is recorded as failed

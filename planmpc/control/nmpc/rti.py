@@ -75,16 +75,16 @@ class _LinearisationFunction:
 #: Linearisation functions built in this process, by OCP and form (building one takes the symbolic
 #: Jacobians, a fraction of a second, and loading its compiled library): a sweep worker runs many
 #: scenarios of one robot and builds it once.
-_FUNCTIONS: OrderedDict[tuple[int, bool, bool], tuple[Ocp, _LinearisationFunction]] = OrderedDict()
+_FUNCTIONS: OrderedDict[tuple[Ocp, bool, bool], _LinearisationFunction] = OrderedDict()
 _FUNCTIONS_KEPT = 8
 
 
 def _linearisation_function(ocp: Ocp, upper: bool, compile: bool) -> _LinearisationFunction:
-    key = (id(ocp), upper, compile)
+    key = (ocp, upper, compile)  # an OCP hashes by identity
     hit = _FUNCTIONS.get(key)
-    if hit is not None and hit[0] is ocp:
+    if hit is not None:
         _FUNCTIONS.move_to_end(key)
-        return hit[1]
+        return hit
     z, p = ocp.z, ocp.p
     jac = ca.jacobian(ocp.g, z)
     jr = ca.jacobian(ocp.residuals, z)
@@ -97,8 +97,7 @@ def _linearisation_function(ocp: Ocp, upper: bool, compile: bool) -> _Linearisat
     name = hashlib.sha1(repr((type(ocp).__name__, upper, ocp.robot, ocp.limits, ocp.settings)).encode()).hexdigest()[:12]
     fn = ca.Function(f"nmpc_rti_{name}", [z, p], [ca.vertcat(*jac.nonzeros()), ocp.g, ca.vertcat(*hess.nonzeros()), grad])
     built = _LinearisationFunction(compiled(fn, "the NMPC's linearisation", 10) if compile else fn, jac.sparsity(), hess.sparsity())
-    # the OCP is kept with its function, so that its id is not reused by another OCP while the entry lives
-    _FUNCTIONS[key] = (ocp, built)
+    _FUNCTIONS[key] = built
     while len(_FUNCTIONS) > _FUNCTIONS_KEPT:
         _FUNCTIONS.popitem(last=False)
     return built
