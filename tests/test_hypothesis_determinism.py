@@ -18,7 +18,7 @@ def examples(tmp_path: Path, name: str, selection: list[str]) -> list[str]:
     store = tmp_path / name
     env = {**os.environ, "HYPOTHESIS_EXPERIMENTAL_OBSERVABILITY": "1", "HYPOTHESIS_STORAGE_DIRECTORY": str(store)}
     proc = subprocess.run(
-        [sys.executable, "-m", "pytest", "-q", "-p", "no:cacheprovider", *selection, "-k", TEST],
+        [sys.executable, "-m", "pytest", "-o", "addopts=", "-q", "-p", "no:cacheprovider", *selection, "-k", TEST],
         cwd=ROOT, env=env, capture_output=True, text=True,
     )
     assert proc.returncode == 0, proc.stdout + proc.stderr
