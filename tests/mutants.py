@@ -11,7 +11,7 @@ Run from the repository root::
 
 By default each mutant runs against the test modules named with it (the ones
 meant to catch it: a failure there is a failure of the whole suite, and the
-check takes minutes instead of a whole-suite run per mutant, about 15 min
+check takes minutes instead of a whole-suite run per mutant, about 8 min
 each on two cores); ``--full`` runs the whole suite for each. It prints
 ``mutant -> failing tests`` and exits 1 if a mutant survives.
 """
