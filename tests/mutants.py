@@ -2,8 +2,8 @@
 
 Each mutant is one textual change to one file of planmpc (a bug a user would
 see). For each, this script copies the committed tree (``git archive HEAD``)
-to a scratch directory, applies the change there, runs the whole suite and
-reports which tests fail. The working tree is never touched.
+to a scratch directory, applies the change there, runs the tests meant to
+catch it (or the whole suite) and reports which tests fail. The working tree is never touched.
 
 Run from the repository root::
 
@@ -48,63 +48,63 @@ MUTANTS = (
         "planmpc/report/summary.py",
         '"peak": {k: peak[k] for k in ("v", "a", "omega", "alpha", "jerk")},',
         '"peak": {k: peak[k] * (1.5 if k == "omega" else 1.0) for k in ("v", "a", "omega", "alpha", "jerk")},',
-        ('tests/test_cli_values.py',),
+        ("tests/test_cli_values.py",),
     ),
     Mutant(
         "omega_steps lose their sign",
         "planmpc/report/summary.py",
         '"omega_steps": [float(x) for x in traj.omega_steps()],',
         '"omega_steps": [abs(float(x)) for x in traj.omega_steps()],',
-        ('tests/test_cli_values.py',),
+        ("tests/test_cli_values.py",),
     ),
     Mutant(
         "check --json drops the friction patches",
         "planmpc/report/summary.py",
         '"patches": [{"s": [p.s_start, p.s_end], "mu": p.mu} for p in problem.surface.patches],',
         '"patches": [],',
-        ('tests/test_cli_values.py',),
+        ("tests/test_cli_values.py",),
     ),
     Mutant(
         "motor_check.ok inverted",
         "planmpc/report/summary.py",
         '"ok": check.ok,',
         '"ok": not check.ok,',
-        ('tests/test_cli_values.py',),
+        ("tests/test_cli_values.py",),
     ),
     Mutant(
         "problems --json reports every length as 0",
         "planmpc/commands/problem_cmds.py",
         'rows.append({"name": name, "description": problem.description, "length": problem.path.length})',
         'rows.append({"name": name, "description": problem.description, "length": 0.0})',
-        ('tests/test_cli_values.py',),
+        ("tests/test_cli_values.py",),
     ),
     Mutant(
         "experiment low_over_combined_max_error inverted",
         "planmpc/experiment.py",
         'out["low_over_combined_max_error"] = low.error_max / max(comb.error_max, 1e-9)',
         'out["low_over_combined_max_error"] = comb.error_max / max(low.error_max, 1e-9)',
-        ('tests/test_cli_values.py', 'tests/test_experiment.py'),
+        ("tests/test_cli_values.py", "tests/test_experiment.py"),
     ),
     Mutant(
         "heuristic infeasible unless v_end is reachable with a 5% margin",
         "planmpc/planning/heuristic.py",
         "if b_end_reach < v_end * v_end - _FEAS_TOL * scale:",
         "if b_end_reach < (1.05 * v_end) ** 2 - _FEAS_TOL * scale:",
-        ('tests/test_heuristic.py',),
+        ("tests/test_heuristic.py",),
     ),
     Mutant(
         "pose noise doubled",
         "planmpc/sim/sensors.py",
         "float(state[_X]) + s.pose_noise * noise[0],\n                float(state[_Y]) + s.pose_noise * noise[1],",
         "float(state[_X]) + 2 * s.pose_noise * noise[0],\n                float(state[_Y]) + 2 * s.pose_noise * noise[1],",
-        ('tests/test_sensors.py',),
+        ("tests/test_sensors.py",),
     ),
     Mutant(
         "heading noise never applied",
         "planmpc/sim/sensors.py",
         "float(state[_HEADING]) + s.heading_noise * noise[2],",
         "float(state[_HEADING]),",
-        ('tests/test_sensors.py',),
+        ("tests/test_sensors.py",),
     ),
 )
 
