@@ -142,7 +142,7 @@ def plot_worst_tracks(
         return None
     cols = min(3, len(names))
     rows = (len(names) + cols - 1) // cols
-    fig, axes = style.figure(rows, cols, figsize=(5.6 * cols, 5.0 * rows), squeeze=False, constrained_layout=True)
+    fig, axes = style.figure(rows, cols, figsize=(5.6 * cols, 6.2 * rows), squeeze=False, constrained_layout=True)
     by_name = {n: [r for r in _ok(records) if r["problem"] == n] for n in names}
     for ax, name in zip(axes.ravel(), names):
         problem = problems[name]
@@ -161,7 +161,8 @@ def plot_worst_tracks(
         ax.set_title(f"{name} (seed {seed})", fontsize=9)
         handles, labels = ax.get_legend_handles_labels()
         unique = dict(zip(labels, handles))
-        ax.legend(unique.values(), unique.keys(), loc="best", fontsize=6)
+        # below the axes: a legend inside would cover the track or a patch's label on some course
+        ax.legend(unique.values(), unique.keys(), loc="upper center", bbox_to_anchor=(0.5, -0.1), ncol=2, fontsize=6)
     for ax in axes.ravel()[len(names):]:
         ax.set_visible(False)
     fig.suptitle(f"{family}: the {len(names)} scenarios with the largest excess over the bound")
