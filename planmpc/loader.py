@@ -284,7 +284,7 @@ def _check_lengths(t: TableReader, geometry: Path, waypoints: bool) -> None:
             )
         what = "radius * turn" if sec.kind == "arc" else "length"
         key = f"sections[{i}].{'turn_deg' if sec.kind == 'arc' else 'length'}"
-        raise t.error(key, f"expected {'an' if sec.kind[0] in 'aeiou' else 'a'} {sec.kind} at least {MIN_SECTION_LENGTH:g} m long, got {what} = {lengths[i]:.3g} m")
+        raise t.error(key, f"expected {'an arc' if sec.kind == 'arc' else 'a line'} at least {MIN_SECTION_LENGTH:g} m long, got {what} = {lengths[i]:.3g} m")
     if len(geometry) > MAX_SECTIONS:
         raise t.error("waypoints", f"expected at most {MAX_SECTIONS} sections after filleting, got {len(geometry)}")
     if not geometry.length <= MAX_PATH_LENGTH:

@@ -145,8 +145,9 @@ def bound_record(problem: Any, entry: Any) -> dict[str, Any]:
     whose tyres slip: the planners' no-slip model (``"none"``) is tighter but real runs beat it by
     a few millimetres where they slide, so it is no bound. When ipopt fails (:data:`FIRST_MAX_ITER`
     iterations), the program is solved once more with :data:`RETRY_OPTIONS` (more iterations, a looser
-    tolerance, the other barrier strategy). When that fails too, or the run is (nearly) at rest where it touches the patch (the
-    programs, posed along s, need ``ds/dt >= v_min``: a patch where the path starts), the bound is
+    tolerance, the other barrier strategy). When that fails too, or the run is (nearly) at rest where
+    it touches the patch (the programs, posed along s, need ``ds/dt >= v_min``: a patch where the
+    path starts), the bound is
     the run's distance from the path at the patch, ``|entry.offset|``, which no controller can undo:
     valid, but weaker. ``model`` says which: ``"free"``, ``"free-retry"`` or ``"entry-offset"``
     (then ``status`` is ``"offset"`` and ``message`` says why).
