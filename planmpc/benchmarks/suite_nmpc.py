@@ -4,11 +4,12 @@ Each entry is one closed-loop run of the combined controller on a bundled
 problem (the plant, sensors, slip detection and replanning all running); its
 median and p95 are over the NMPC solves of that run. The three solution modes
 run the same OCP on the same problem and seed in the same process, so their
-ratio compares like with like: RTI (one linearisation, one OSQP solve), the
+ratio compares like with like: RTI (one linearisation, one HPIPM solve), the
 converged ipopt solve (a prebuilt nlpsol, warm started) and the baseline, the
 same OCP written with ``casadi.Opti`` and solved by ipopt each step. The note
 gives each run's RMS tracking error, for the RTI-vs-converged check (issue 6:
-within 10 %).
+within 10 %). The full run also times the RTI with its other QP solvers
+(:data:`OTHER_QP_SOLVERS`) on the same problems.
 """
 
 from __future__ import annotations
@@ -22,9 +23,18 @@ from .harness import BenchResult, progress
 PROBLEMS = ("paper-course", "icy-arcs")
 
 
-def _entry(name: str, problem: str, mode: str, baseline: BenchResult | None = None) -> tuple[BenchResult, float]:
-    progress(f"combined on {problem}, NMPC mode {mode}")
-    r = simulate(load_problem(problem), "combined", seed=0, controller_options={"nmpc_mode": mode})
+#: The RTI's other QP solvers, timed beside the default on the full (not the quick) run.
+OTHER_QP_SOLVERS = ("hpipm-casadi", "osqp")
+
+
+def _entry(
+    name: str, problem: str, mode: str, baseline: BenchResult | None = None, settings: NmpcSettings | None = None
+) -> tuple[BenchResult, float]:
+    progress(f"combined on {problem}, NMPC mode {mode}" + (f", QP solver {settings.qp_solver}" if settings else ""))
+    options: dict[str, object] = {"nmpc_mode": mode}
+    if settings is not None:
+        options["nmpc_settings"] = settings
+    r = simulate(load_problem(problem), "combined", seed=0, controller_options=options)
     m = r.mpc
     note = f"{m.solves} solves, {m.failures} failed; RMS error {r.error_rms:.4f} m, max {r.error_max:.3f} m"
     if baseline is None:
@@ -46,4 +56,12 @@ def run(quick: bool) -> list[BenchResult]:
             rti.note + f"; RMS {100 * (rms_rti / rms_conv - 1):+.1f}% against converged",
         )
         results += [opti, converged, rti]
+        if quick:
+            continue
+        for qp in OTHER_QP_SOLVERS:
+            other, rms_other = _entry(f"NMPC RTI ({qp}), {problem}", problem, "rti", opti, NmpcSettings(qp_solver=qp))
+            results.append(BenchResult(
+                other.name, other.median_ms, other.p95_ms, other.runs, other.baseline, other.ratio,
+                other.note + f"; RMS {100 * (rms_other / rms_rti - 1):+.1f}% against the default RTI",
+            ))
     return results

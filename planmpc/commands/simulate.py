@@ -55,7 +55,7 @@ def register(sub: argparse._SubParsersAction) -> None:
         "--nmpc-mode",
         choices=("rti", "converged", "opti"),
         default="rti",
-        help="how the NMPC (nmpc, combined) solves each step: real-time iteration with OSQP (default), "
+        help="how the NMPC (nmpc, combined) solves each step: real-time iteration, one QP per step with HPIPM (default), "
         "ipopt to convergence, or the same OCP through casadi.Opti (the baseline)",
     )
     p.add_argument("--csv", metavar="FILE", help="write the time series (one row per control period)")

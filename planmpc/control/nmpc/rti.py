@@ -15,12 +15,16 @@ cached, like the plant).
 QP solvers (:class:`QpSolver`):
 
 - ``hpipm`` (the default): HPIPM's interior point method for optimal control
-  QPs through CasADi's ``conic`` interface, which exploits the stage
-  structure (the OCP's variables and constraints are in stage order and every
-  cost and constraint term lies within one stage); about ten iterations
+  QPs, called directly on its stage form (:mod:`.hpipm`), which exploits the
+  stage structure (the OCP's variables and constraints are in stage order and
+  every cost and constraint term lies within one stage); about ten iterations
   whatever the active set, so its time hardly varies, and it stays robust
   when the friction belief drops and the previous solution is far from
-  feasible;
+  feasible. Where CasADi's HPIPM library cannot be loaded, the same solver
+  through CasADi's interface;
+- ``hpipm-casadi``: the same HPIPM through CasADi's ``conic`` interface, which
+  rebuilds the stage blocks from the sparse QP on every call (about 1.5 ms a
+  solve on the NMPC's QP, against about 0.1 ms called directly);
 - ``osqp``: OSQP's ADMM on the same QP, set up once with the sparsity and
   updated with the numbers, warm started with the previous duals moved one
   stage ahead; it needs hundreds of iterations when the friction rows become
@@ -44,6 +48,7 @@ import osqp
 import scipy.sparse as sp
 
 from ...dynamics.compile import compiled
+from .hpipm import STATUS, HpipmOcpQp, HpipmUnavailable
 from .ocp import Ocp
 from .solution import OcpSolution, SolveStatus
 
@@ -56,6 +61,7 @@ class QpSolver(str, Enum):
     """The QP solver of one real-time iteration."""
 
     HPIPM = "hpipm"
+    HPIPM_CASADI = "hpipm-casadi"
     OSQP = "osqp"
     DAQP = "daqp"
     PROXQP = "proxqp"
@@ -70,6 +76,7 @@ class _LinearisationFunction:
     fn: Any
     jac_sp: Any
     hess_sp: Any
+    constraints: Any  # (z_bar, p) -> g alone: a fifth of the full function's work, for judging a step
 
 
 #: Linearisation functions built in this process, by OCP and form (building one takes the symbolic
@@ -96,7 +103,11 @@ def _linearisation_function(ocp: Ocp, upper: bool, compile: bool) -> _Linearisat
     # library (cached on disk, see planmpc.dynamics.compile) is found again, and never confused.
     name = hashlib.sha1(repr((type(ocp).__name__, upper, ocp.robot, ocp.limits, ocp.settings)).encode()).hexdigest()[:12]
     fn = ca.Function(f"nmpc_rti_{name}", [z, p], [ca.vertcat(*jac.nonzeros()), ocp.g, ca.vertcat(*hess.nonzeros()), grad])
-    built = _LinearisationFunction(compiled(fn, "the NMPC's linearisation", 10) if compile else fn, jac.sparsity(), hess.sparsity())
+    gfn = ca.Function(f"nmpc_rtig_{name}", [z, p], [ocp.g])
+    built = _LinearisationFunction(
+        compiled(fn, "the NMPC's linearisation", 10) if compile else fn, jac.sparsity(), hess.sparsity(),
+        compiled(gfn, "the NMPC's constraints", 3) if compile else gfn,
+    )
     _FUNCTIONS[key] = built
     while len(_FUNCTIONS) > _FUNCTIONS_KEPT:
         _FUNCTIONS.popitem(last=False)
@@ -120,11 +131,22 @@ class _Linearisation:
         self._buf.set_arg(1, memoryview(self.p))
         for i, out in enumerate((self.jac, self.g, self.hess, self.grad)):
             self._buf.set_res(i, memoryview(out))
+        self._gbuf, self._gtrigger = shared.constraints.buffer()
+        self._gbuf.set_arg(0, memoryview(self.z))
+        self._gbuf.set_arg(1, memoryview(self.p))
+        self._gbuf.set_res(0, memoryview(self.g))
 
     def __call__(self, z: np.ndarray, p: np.ndarray) -> None:
+        """Evaluate everything at ``(z, p)``: J's and H's non-zeros, g and the gradient."""
         self.z[:] = z
         self.p[:] = p
         self._trigger()
+
+    def constraints(self, z: np.ndarray, p: np.ndarray) -> None:
+        """Evaluate g alone at ``(z, p)`` (J, H and the gradient keep their last values: stale until the next call)."""
+        self.z[:] = z
+        self.p[:] = p
+        self._gtrigger()
 
 
 class RtiSolver:
@@ -151,9 +173,16 @@ class RtiSolver:
         self._judged = np.array([k * per + j for k in range(ocp.N) for j in range(ocp.nx + 2)])
         self._ipopt: Any = None
         self.converged_steps = 0  # steps solved to convergence because the linearisation was far off
-        self._backend: _OsqpBackend | _ConicBackend = (
-            _OsqpBackend(ocp, self._lin) if self.qp is QpSolver.OSQP else _ConicBackend(ocp, self._lin, self.qp)
-        )
+        self._backend: _OsqpBackend | _ConicBackend | _HpipmBackend
+        if self.qp is QpSolver.OSQP:
+            self._backend = _OsqpBackend(ocp, self._lin)
+        elif self.qp is QpSolver.HPIPM:
+            try:
+                self._backend = _HpipmBackend(ocp, self._lin)
+            except HpipmUnavailable:
+                self._backend = _ConicBackend(ocp, self._lin, QpSolver.HPIPM_CASADI)
+        else:
+            self._backend = _ConicBackend(ocp, self._lin, self.qp)
 
     def reset(self) -> None:
         """Forget the warm start (the next solve linearises at the caller's guess)."""
@@ -194,9 +223,11 @@ class RtiSolver:
         # constraints are still far from what the linearisation promised, e.g. right after the friction
         # belief dropped and the previous solution is far from feasible.
         for k in range(max(1, settings.rti_max_iterations)):
+            if k > 0:
+                self._lin.constraints(z, p)
+                if self._violation() <= settings.rti_violation:
+                    break
             self._lin(z, p)
-            if k > 0 and self._violation() <= settings.rti_violation:
-                break
             step, its, message, ok = self._backend.solve(z, lbz, ubz, shift and k == 0)
             iterations += its
             if not ok or not np.all(np.isfinite(step)):
@@ -204,7 +235,7 @@ class RtiSolver:
                 break
             z = z + step
         if ok and settings.rti_converge_violation > 0:
-            self._lin(z, p)  # the violation at the solution, not at the last linearisation point
+            self._lin.constraints(z, p)  # the violation at the solution, not at the last linearisation point
         if ok and settings.rti_converge_violation > 0 and self._violation() > settings.rti_converge_violation:
             # The linearisation is far from the truth (the belief dropped and the previous plan is far from
             # feasible): a step taken from it would promise what the floor cannot give. Solve this one to
@@ -326,7 +357,8 @@ class _ConicBackend:
         self.ocp, self.lin = ocp, lin
         N = ocp.N
         opts: dict[str, Any] = {"error_on_fail": False}
-        if qp is QpSolver.HPIPM:
+        plugin = "hpipm" if qp is QpSolver.HPIPM_CASADI else qp.value
+        if qp is QpSolver.HPIPM_CASADI:
             opts.update(
                 N=N,
                 nx=[ocp.nx] * (N + 1),
@@ -339,8 +371,8 @@ class _ConicBackend:
             opts.update(printLevel="none", sparse=True)
         elif qp is QpSolver.PROXQP:
             opts.update(proxqp={"max_iter": ocp.settings.qp_max_iter})
-        self.fn = ca.conic(f"nmpc_qp_{qp.value}", qp.value, {"h": lin.hess_sp, "a": lin.jac_sp}, opts)
-        self._inf = CONIC_INF if qp is QpSolver.HPIPM else np.inf
+        self.fn = ca.conic(f"nmpc_qp_{plugin}", plugin, {"h": lin.hess_sp, "a": lin.jac_sp}, opts)
+        self._inf = CONIC_INF if qp is QpSolver.HPIPM_CASADI else np.inf
         nz, ng = ocp.nz, ocp.g.shape[0]
         self._lba, self._uba = np.zeros(ng), np.zeros(ng)
         self._lbx, self._ubx = np.zeros(nz), np.zeros(nz)
@@ -378,3 +410,26 @@ class _ConicBackend:
         stats = self._call()
         ok = bool(stats.get("success", False))
         return self._x.copy(), int(stats.get("iter_count", -1)), str(stats.get("return_status", "")), ok
+
+
+class _HpipmBackend:
+    """HPIPM called directly on the QP's stage form (:class:`.hpipm.HpipmOcpQp`); nothing carried between solves."""
+
+    def __init__(self, ocp: Ocp, lin: _Linearisation) -> None:
+        self.ocp, self.lin = ocp, lin
+        jsp, hsp = lin.jac_sp, lin.hess_sp
+        jac_rows, jac_cols = (np.asarray(v, dtype=np.intp) for v in jsp.get_triplet())
+        hess_rows, hess_cols = (np.asarray(v, dtype=np.intp) for v in hsp.get_triplet())
+        lin(np.zeros(ocp.nz), np.zeros(ocp.np))  # any point: the identity blocks are constant
+        self.qp = HpipmOcpQp(
+            ocp, jac_rows, jac_cols, hess_rows, hess_cols, lin.jac.copy(),
+            mode="speed", iter_max=ocp.settings.qp_max_iter, inf_bound=CONIC_INF,
+        )
+
+    def reset(self) -> None:
+        """Nothing is carried between solves."""
+
+    def solve(self, guess: np.ndarray, lbz: np.ndarray, ubz: np.ndarray, shift: bool) -> tuple[np.ndarray, int, str, bool]:
+        lin, ocp = self.lin, self.ocp
+        step, iterations, status = self.qp.solve(lin.jac, lin.g, lin.hess, lin.grad, ocp.lbg, ocp.ubg, lbz - guess, ubz - guess)
+        return step, iterations, STATUS.get(status, f"status {status}"), status == 0

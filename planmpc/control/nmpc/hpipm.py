@@ -1,0 +1,320 @@
+"""HPIPM called directly: the RTI's QP handed to HPIPM's OCP-QP solver in its own stage form.
+
+CasADi ships HPIPM (``libhpipm.so`` beside CasADi's own libraries) and reaches it
+through its ``conic`` interface, which converts the sparse QP into HPIPM's stage
+blocks on every call; on the NMPC's QP (20 stages, 7 states, 4 inputs, 6
+nonlinear rows per stage) that interface costs about 0.5 ms a call and 0.1 ms
+an iteration, against some tens of microseconds for HPIPM itself. This module
+calls the same library through ``ctypes``: the dimensions, the QP, the
+solution, the solver's arguments and its workspace are created once; each
+solve scatters the linearisation's numbers into preallocated stage blocks with
+index maps computed once (numpy fancy indexing), hands them over in one
+``d_ocp_qp_set_all`` call, and reads the step back in one ``d_ocp_qp_sol_get_all``.
+
+The QP is the one of :mod:`.rti`, in the step ``d`` from the linearisation point:
+
+    min 0.5 d' H d + q' d   s.t.   lbg - g <= J d <= ubg - g,   lbz - z_bar <= d <= ubz - z_bar
+
+HPIPM's form, per stage ``k`` (``dx``, ``du`` the state and input steps):
+
+    dx_{k+1} = A_k dx_k + B_k du_k + b_k,   cost 0.5 [du; dx]' [[R_k, S_k], [S_k', Q_k]] [du; dx] + r_k' du + q_k' dx,
+    lg_k <= C_k dx_k + D_k du_k <= ug_k,    box bounds on the bounded entries of dx_k and du_k.
+
+Assumptions, checked when the backend is built (:class:`HpipmUnavailable` otherwise, and
+the caller falls back to CasADi's interface): ``z`` is in stage order ``(x_0, u_0, ...,
+x_N)``; each stage's constraint rows are its ``nx`` dynamics rows ``x_{k+1} - F(x_k, u_k)``
+(so the Jacobian's ``x_{k+1}`` block is the identity, checked numerically) followed by its
+nonlinear rows; every Hessian and Jacobian entry lies within one stage. Infinite bounds are
+clipped to ``±inf_bound`` as CasADi's interface does (HPIPM slows down when told 1e8).
+"""
+
+from __future__ import annotations
+
+import ctypes as C
+import os
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from .ocp import Ocp
+
+FloatArray = NDArray[np.float64]
+
+#: HPIPM's ``enum hpipm_mode``.
+MODES = {"speed_abs": 0, "speed": 1, "balance": 2, "robust": 3}
+#: HPIPM's return statuses (``d_ocp_qp_ipm_get_status``).
+STATUS = {0: "success", 1: "max iterations", 2: "minimum step length", 3: "NaN in the computations"}
+
+
+class HpipmUnavailable(RuntimeError):
+    """HPIPM's library cannot be loaded, or the QP is not in the stage form this backend assumes."""
+
+
+_LIBRARY: Any = None
+
+
+def load_library() -> Any:
+    """CasADi's ``libhpipm`` through ctypes (loaded once per process); raises :class:`HpipmUnavailable`."""
+    global _LIBRARY
+    if _LIBRARY is not None:
+        return _LIBRARY
+    import casadi
+
+    folder = os.path.dirname(casadi.__file__)
+    names = [n for n in ("libhpipm.so", "libhpipm.dylib", "hpipm.dll", "libhpipm.dll") if os.path.exists(os.path.join(folder, n))]
+    if not names:
+        raise HpipmUnavailable(f"no HPIPM library beside CasADi in {folder}")
+    try:
+        lib = C.CDLL(os.path.join(folder, names[0]), mode=C.RTLD_GLOBAL)
+    except OSError as exc:
+        raise HpipmUnavailable(f"cannot load {names[0]}: {exc}") from None
+    vp, ip = C.c_void_p, C.c_int
+    for name in ("d_ocp_qp_dim", "d_ocp_qp", "d_ocp_qp_sol", "d_ocp_qp_ipm_arg", "d_ocp_qp_ipm_ws"):
+        getattr(lib, f"{name}_strsize").restype = C.c_size_t
+        getattr(lib, f"{name}_strsize").argtypes = []
+    lib.d_ocp_qp_dim_memsize.restype, lib.d_ocp_qp_dim_memsize.argtypes = C.c_size_t, [ip]
+    lib.d_ocp_qp_dim_create.argtypes = [ip, vp, vp]
+    lib.d_ocp_qp_dim_set_all.argtypes = [vp] * 7
+    for name in ("d_ocp_qp", "d_ocp_qp_sol", "d_ocp_qp_ipm_arg"):
+        getattr(lib, f"{name}_memsize").restype = C.c_size_t
+        getattr(lib, f"{name}_memsize").argtypes = [vp]
+        getattr(lib, f"{name}_create").argtypes = [vp, vp, vp]
+    lib.d_ocp_qp_ipm_ws_memsize.restype, lib.d_ocp_qp_ipm_ws_memsize.argtypes = C.c_size_t, [vp, vp]
+    lib.d_ocp_qp_ipm_ws_create.argtypes = [vp, vp, vp, vp]
+    lib.d_ocp_qp_ipm_arg_set_default.argtypes = [ip, vp]
+    for name in ("iter_max", "warm_start"):
+        getattr(lib, f"d_ocp_qp_ipm_arg_set_{name}").argtypes = [vp, vp]
+    lib.d_ocp_qp_set_all.argtypes = [vp] * 27
+    lib.d_ocp_qp_sol_get_all.argtypes = [vp] * 12
+    lib.d_ocp_qp_ipm_solve.argtypes = [vp] * 4
+    lib.d_ocp_qp_ipm_get_status.argtypes = [vp, vp]
+    lib.d_ocp_qp_ipm_get_iter.argtypes = [vp, vp]
+    for fn in (lib.d_ocp_qp_dim_create, lib.d_ocp_qp_dim_set_all, lib.d_ocp_qp_set_all, lib.d_ocp_qp_sol_get_all, lib.d_ocp_qp_ipm_solve):
+        fn.restype = None
+    _LIBRARY = lib
+    return lib
+
+
+class _Blocks:
+    """Per-stage dense blocks stored back to back in one float buffer, and the table of their addresses.
+
+    ``rows[k] x cols[k]`` column-major per stage ``k``; ``pointers`` is the ``double **`` that
+    ``d_ocp_qp_set_all`` and ``d_ocp_qp_sol_get_all`` take.
+    """
+
+    def __init__(self, sizes: list[int], dtype: Any = np.float64) -> None:
+        self.offsets = np.concatenate([[0], np.cumsum(sizes)]).astype(np.intp)
+        self.data = np.zeros(max(int(self.offsets[-1]), 1), dtype=dtype)
+        base = self.data.ctypes.data
+        item = self.data.itemsize
+        self.pointers = (C.c_void_p * len(sizes))(*[base + item * int(o) for o in self.offsets[:-1]])
+
+
+def _buffer(size: int) -> Any:
+    """Zeroed memory of ``size`` bytes (HPIPM aligns within the memory it is given: its memsize includes the margin)."""
+    return C.create_string_buffer(max(int(size), 1))
+
+
+class HpipmOcpQp:
+    """The RTI's QP solved by HPIPM directly (see the module docstring).
+
+    Parameters
+    ----------
+    ocp
+        The problem (its stage layout, bounds and sizes).
+    jac_rows, jac_cols
+        Row and column of each non-zero of the constraint Jacobian, in the order of the
+        linearisation's ``jac`` vector (shape (nnz_J,) each).
+    hess_rows, hess_cols
+        The same for the Gauss-Newton Hessian (both triangles), shape (nnz_H,) each.
+    jac_sample
+        The Jacobian's non-zeros at any point (nnz_J,): the ``x_{k+1}`` entries of the dynamics rows
+        must be one there (they are constant).
+    mode, iter_max, inf_bound
+        HPIPM's mode (:data:`MODES`), iteration cap, and the magnitude infinite bounds are clipped to.
+    """
+
+    def __init__(
+        self,
+        ocp: Ocp,
+        jac_rows: NDArray[np.intp],
+        jac_cols: NDArray[np.intp],
+        hess_rows: NDArray[np.intp],
+        hess_cols: NDArray[np.intp],
+        jac_sample: FloatArray,
+        mode: str = "speed",
+        iter_max: int = 50,
+        inf_bound: float = 1e3,
+    ) -> None:
+        lib = load_library()
+        self._lib = lib
+        N, nx, nu, ngs = ocp.N, ocp.nx, ocp.nu, ocp.n_nonlinear
+        self.N, self.inf = N, float(inf_bound)
+        stride = nx + nu
+        per = nx + ngs
+        if ocp.nz != N * stride + nx or ocp.g.shape[0] != N * per:
+            raise HpipmUnavailable("the OCP is not in stage order")
+        nxs = [nx] * (N + 1)
+        nus = [nu] * N + [0]
+        ng = [ngs] * N + [0]
+        # Bounded entries of each stage: every state of stage 0 (the initial state is fixed by its bounds),
+        # then those with a finite bound in the OCP.
+        finite = np.isfinite(ocp.lbz) | np.isfinite(ocp.ubz)
+        idxbx = [list(range(nx))] + [[i for i in range(nx) if finite[ocp.ix[k][i]]] for k in range(1, N + 1)]
+        idxbu = [[i for i in range(nu) if finite[ocp.iu[k][i]]] for k in range(N)] + [[]]
+        nbx = [len(i) for i in idxbx]
+        nbu = [len(i) for i in idxbu]
+
+        # --- dimensions, QP, solution, arguments, workspace: created once.
+        self._keep: list[Any] = []
+        ints = [np.asarray(a, dtype=np.intc) for a in (nxs, nus, nbx, nbu, ng, [0] * (N + 1))]
+        self._keep += ints
+        self._dim = _buffer(lib.d_ocp_qp_dim_strsize())
+        self._keep.append(dim_mem := _buffer(lib.d_ocp_qp_dim_memsize(N)))
+        lib.d_ocp_qp_dim_create(N, self._dim, dim_mem)
+        lib.d_ocp_qp_dim_set_all(*[a.ctypes.data for a in ints], self._dim)
+        self._qp = _buffer(lib.d_ocp_qp_strsize())
+        self._keep.append(qp_mem := _buffer(lib.d_ocp_qp_memsize(self._dim)))
+        lib.d_ocp_qp_create(self._dim, self._qp, qp_mem)
+        self._sol = _buffer(lib.d_ocp_qp_sol_strsize())
+        self._keep.append(sol_mem := _buffer(lib.d_ocp_qp_sol_memsize(self._dim)))
+        lib.d_ocp_qp_sol_create(self._dim, self._sol, sol_mem)
+        self._arg = _buffer(lib.d_ocp_qp_ipm_arg_strsize())
+        self._keep.append(arg_mem := _buffer(lib.d_ocp_qp_ipm_arg_memsize(self._dim)))
+        lib.d_ocp_qp_ipm_arg_create(self._dim, self._arg, arg_mem)
+        lib.d_ocp_qp_ipm_arg_set_default(MODES[mode], self._arg)
+        cap, cold = C.c_int(int(iter_max)), C.c_int(0)
+        lib.d_ocp_qp_ipm_arg_set_iter_max(C.byref(cap), self._arg)
+        lib.d_ocp_qp_ipm_arg_set_warm_start(C.byref(cold), self._arg)
+        self._ws = _buffer(lib.d_ocp_qp_ipm_ws_strsize())
+        self._keep.append(ws_mem := _buffer(lib.d_ocp_qp_ipm_ws_memsize(self._dim, self._arg)))
+        lib.d_ocp_qp_ipm_ws_create(self._dim, self._arg, self._ws, ws_mem)
+        self._status, self._iter = C.c_int(0), C.c_int(0)
+
+        # --- stage blocks and where each of the linearisation's numbers goes.
+        K = range(N)
+        self.A, self.B, self.b = _Blocks([nx * nx] * N), _Blocks([nx * nu] * N), _Blocks([nx] * N)
+        self.Q, self.S, self.R = _Blocks([n * n for n in nxs]), _Blocks([nus[k] * nxs[k] for k in range(N + 1)]), _Blocks([n * n for n in nus])
+        self.q, self.r = _Blocks(nxs), _Blocks(nus)
+        self.C_, self.D = _Blocks([ng[k] * nxs[k] for k in range(N + 1)]), _Blocks([ng[k] * nus[k] for k in range(N + 1)])
+        self.lg, self.ug = _Blocks(ng), _Blocks(ng)
+        self.lbx, self.ubx, self.lbu, self.ubu = _Blocks(nbx), _Blocks(nbx), _Blocks(nbu), _Blocks(nbu)
+        self.idxbx, self.idxbu = _Blocks(nbx, np.intc), _Blocks(nbu, np.intc)
+        for k in range(N + 1):
+            self.idxbx.data[self.idxbx.offsets[k] : self.idxbx.offsets[k + 1]] = idxbx[k]
+            self.idxbu.data[self.idxbu.offsets[k] : self.idxbu.offsets[k + 1]] = idxbu[k]
+        self.ux = _Blocks([nus[k] + 0 for k in range(N + 1)])
+        self.xx = _Blocks(nxs)
+        self.pi = _Blocks([nx] * N)
+        nb = [nbx[k] + nbu[k] for k in range(N + 1)]
+        self.lam = [_Blocks(nb), _Blocks(nb), _Blocks(ng), _Blocks(ng), _Blocks([0] * (N + 1)), _Blocks([0] * (N + 1))]
+        self._none = (C.c_void_p * (N + 1))()  # a table of null pointers (the soft-constraint arguments)
+        self.idxs_rev = _Blocks([nb[k] + ng[k] for k in range(N + 1)], np.intc)  # no soft constraints: all -1
+        self.idxs_rev.data[:] = -1
+
+        def stage_of(v: int) -> tuple[int, str, int]:
+            k, i = divmod(int(v), stride)
+            return (k, "x", i) if i < nx else (k, "u", i - nx)
+
+        # The Jacobian: dynamics rows give -A, -B (and +I for x_{k+1}); nonlinear rows give C, D.
+        a_dst, a_src, b_dst, b_src, c_dst, c_src, d_dst, d_src, ident = ([] for _ in range(9))
+        for j, (row, col) in enumerate(zip(jac_rows, jac_cols)):
+            k, i = divmod(int(row), per)
+            kc, kind, ic = stage_of(col)
+            if i < nx:  # dynamics row i of stage k
+                if kc == k + 1 and kind == "x":
+                    if ic != i:
+                        raise HpipmUnavailable("a dynamics row couples x_{k+1} beyond the identity")
+                    ident.append(j)
+                elif kc == k and kind == "x":
+                    a_dst.append(self.A.offsets[k] + ic * nx + i); a_src.append(j)
+                elif kc == k and kind == "u":
+                    b_dst.append(self.B.offsets[k] + ic * nx + i); b_src.append(j)
+                else:
+                    raise HpipmUnavailable("a dynamics row reaches beyond its stage")
+            else:
+                r = i - nx
+                if kc == k and kind == "x":
+                    c_dst.append(self.C_.offsets[k] + ic * ngs + r); c_src.append(j)
+                elif kc == k and kind == "u":
+                    d_dst.append(self.D.offsets[k] + ic * ngs + r); d_src.append(j)
+                else:
+                    raise HpipmUnavailable("a constraint row reaches beyond its stage")
+        if len(ident) != N * nx or not np.allclose(jac_sample[ident], 1.0):
+            raise HpipmUnavailable("the dynamics rows are not x_{k+1} - F(x_k, u_k)")
+        # The Hessian: Q (x, x), R (u, u), S (u row, x column); the (x row, u column) entries are S's transpose.
+        q_dst, q_src, r_dst, r_src, s_dst, s_src = ([] for _ in range(6))
+        for j, (row, col) in enumerate(zip(hess_rows, hess_cols)):
+            kr, kind_r, ir = stage_of(row)
+            kc, kind_c, ic = stage_of(col)
+            if kr != kc:
+                raise HpipmUnavailable("the Hessian couples two stages")
+            k = kr
+            if kind_r == "x" and kind_c == "x":
+                q_dst.append(self.Q.offsets[k] + ic * nxs[k] + ir); q_src.append(j)
+            elif kind_r == "u" and kind_c == "u":
+                r_dst.append(self.R.offsets[k] + ic * nus[k] + ir); r_src.append(j)
+            elif kind_r == "u" and kind_c == "x":
+                s_dst.append(self.S.offsets[k] + ic * nus[k] + ir); s_src.append(j)
+        as_idx = lambda v: np.asarray(v, dtype=np.intp)  # noqa: E731
+        self._maps = [(self.A.data, as_idx(a_dst), as_idx(a_src), -1.0), (self.B.data, as_idx(b_dst), as_idx(b_src), -1.0),
+                      (self.C_.data, as_idx(c_dst), as_idx(c_src), 1.0), (self.D.data, as_idx(d_dst), as_idx(d_src), 1.0)]
+        self._hmaps = [(self.Q.data, as_idx(q_dst), as_idx(q_src)), (self.R.data, as_idx(r_dst), as_idx(r_src)),
+                       (self.S.data, as_idx(s_dst), as_idx(s_src))]
+        # Vectors: gradient, constraint rows and bounds, by their positions in z and g.
+        self._q_src = as_idx([ocp.ix[k][i] for k in range(N + 1) for i in range(nx)])
+        self._r_src = as_idx([ocp.iu[k][i] for k in K for i in range(nu)])
+        self._dyn_rows = as_idx([k * per + i for k in K for i in range(nx)])
+        self._ng_rows = as_idx([k * per + nx + i for k in K for i in range(ngs)])
+        self._bx_src = as_idx([ocp.ix[k][i] for k in range(N + 1) for i in idxbx[k]])
+        self._bu_src = as_idx([ocp.iu[k][i] for k in K for i in idxbu[k]])
+        self._lbg_dyn, self._lbg_ng, self._ubg_ng = ocp.lbg[self._dyn_rows], ocp.lbg[self._ng_rows], ocp.ubg[self._ng_rows]
+        self._x_of_z = self._q_src
+        self._u_of_z = self._r_src
+        self._u_out = np.zeros(N * nu)
+        self._set_args = [
+            self.A.pointers, self.B.pointers, self.b.pointers, self.Q.pointers, self.S.pointers, self.R.pointers,
+            self.q.pointers, self.r.pointers, self.idxbx.pointers, self.lbx.pointers, self.ubx.pointers,
+            self.idxbu.pointers, self.lbu.pointers, self.ubu.pointers, self.C_.pointers, self.D.pointers,
+            self.lg.pointers, self.ug.pointers, self._none, self._none, self._none, self._none, None, self.idxs_rev.pointers,
+            self._none, self._none, self._qp,
+        ]
+        self._get_args = [self._sol, self.ux.pointers, self.xx.pointers, self._none, self._none, self.pi.pointers,
+                          *[l.pointers for l in self.lam]]
+        self.nz = ocp.nz
+
+    def solve(
+        self, jac: FloatArray, g: FloatArray, hess: FloatArray, grad: FloatArray, lbg: FloatArray, ubg: FloatArray,
+        lbz_step: FloatArray, ubz_step: FloatArray,
+    ) -> tuple[FloatArray, int, int]:
+        """Solve one QP; returns the step (nz,), HPIPM's iterations and its status (0: success).
+
+        ``lbg``/``ubg`` are the constraint rows' bounds (ng,); ``lbz_step``/``ubz_step`` the bounds of the
+        step (nz,), i.e. ``lbz - z_bar`` and ``ubz - z_bar``.
+        """
+        inf = self.inf
+        for out, dst, src, sign in self._maps:
+            out[dst] = jac[src] if sign > 0 else -jac[src]
+        for out, dst, src in self._hmaps:
+            out[dst] = hess[src]
+        self.b.data[:] = lbg[self._dyn_rows] - g[self._dyn_rows]
+        np.clip(lbg[self._ng_rows] - g[self._ng_rows], -inf, inf, out=self.lg.data[: len(self._ng_rows)])
+        np.clip(ubg[self._ng_rows] - g[self._ng_rows], -inf, inf, out=self.ug.data[: len(self._ng_rows)])
+        self.q.data[:] = grad[self._q_src]
+        self.r.data[: len(self._r_src)] = grad[self._r_src]
+        nbx, nbu = len(self._bx_src), len(self._bu_src)
+        np.clip(lbz_step[self._bx_src], -inf, inf, out=self.lbx.data[:nbx])
+        np.clip(ubz_step[self._bx_src], -inf, inf, out=self.ubx.data[:nbx])
+        np.clip(lbz_step[self._bu_src], -inf, inf, out=self.lbu.data[:nbu])
+        np.clip(ubz_step[self._bu_src], -inf, inf, out=self.ubu.data[:nbu])
+        lib = self._lib
+        lib.d_ocp_qp_set_all(*self._set_args)
+        lib.d_ocp_qp_ipm_solve(self._qp, self._sol, self._arg, self._ws)
+        lib.d_ocp_qp_ipm_get_status(self._ws, C.byref(self._status))
+        lib.d_ocp_qp_ipm_get_iter(self._ws, C.byref(self._iter))
+        lib.d_ocp_qp_sol_get_all(*self._get_args)
+        step = np.empty(self.nz)
+        step[self._x_of_z] = self.xx.data[: len(self._x_of_z)]
+        step[self._u_of_z] = self.ux.data[: len(self._u_of_z)]
+        return step, int(self._iter.value), int(self._status.value)
