@@ -1,6 +1,6 @@
 """Every mechanism of the combined controller has a closed-loop bound that fails without it.
 
-The cases are the bundled experiment problems and three generated scenarios
+The cases are the bundled experiment problems and four generated scenarios
 of the training range (family indices 1000 and up; the sweep reports 0-199).
 Each bound sits between the shipped controller's error and the error of the
 controller with one mechanism removed (measured with the ``slip_overrides``,
@@ -26,13 +26,14 @@ from planmpc.sim.result import SimResult
 from planmpc.sim.simulator import simulate
 
 #: Case -> bound (m) on combined's max error, seed 0. Measured: paper-course 0.084, icy-arcs 0.030,
-#: ice-on-curves-1001 0.230, ice-on-curves-1003 0.098, wet-braking-zones-1000 0.023.
+#: ice-on-curves-1001 0.230, ice-on-curves-1003 0.098, wet-braking-zones-1000 0.023, mixed-1040 0.171.
 BOUNDS = {
     "paper-course": 0.095,
     "icy-arcs": 0.06,
     "ice-on-curves-1001": 0.24,
     "ice-on-curves-1003": 0.12,
     "wet-braking-zones-1000": 0.03,
+    "mixed-1040": 0.25,
 }
 
 #: Mechanism -> (case whose bound it holds, the options that remove it). Measured without it:
@@ -45,6 +46,7 @@ REMOVALS = {
     "the NMPC's sideslip prediction": ("wet-braking-zones-1000", {"nmpc_settings": NmpcSettings(sideslip=False)}),  # 0.035
     "slip-compensated wheel references": ("ice-on-curves-1003", {"nmpc_settings": NmpcSettings(slip_compensation=False)}),  # 0.143
     "nominal friction in the first stages": ("wet-braking-zones-1000", {"nmpc_settings": NmpcSettings(belief_stage=0)}),  # 0.035
+    "caution in the curves after a patch": ("mixed-1040", {"hazard": False}),  # 0.727, timeout
 }
 
 

@@ -96,6 +96,10 @@ class FrictionBeliefLike(Protocol):
         """The belief as a piecewise-constant floor for the planner."""
         ...
 
+    def worst_seen(self) -> float | None:
+        """The lowest friction of the patches met so far (-); None before any, or for a belief that needs no caution."""
+        ...
+
 
 def traction_use(robot: Robot, est: BodyEstimate, props: MassProperties, r_dot: float) -> float:
     """The friction the driven tyres use now: ``m |a_cog| / (N_r + N_l)`` (-).
@@ -376,6 +380,10 @@ class FrictionBelief:
             return np.full(arr.shape, self.mu_prior)
         return np.vectorize(self.mu_at, otypes=[float])(arr)
 
+    def worst_seen(self) -> float | None:
+        """The lowest mu slip has taught so far (-), None before any slip evidence."""
+        return min((ev.mu for ev in self.evidence), default=None)
+
     def surface(self) -> Surface:
         """The belief as patches for the planner: each evidence, then its relaxation in steps of l / 4.
 
@@ -426,6 +434,10 @@ class NominalBelief:
         """The nominal floor."""
         return Surface(self.mu_prior)
 
+    def worst_seen(self) -> float | None:
+        """Nothing is ever seen."""
+        return None
+
 
 @dataclass
 class TouchOracleBelief:
@@ -457,6 +469,10 @@ class TouchOracleBelief:
                 self.known.append(patch)
                 self._surface = Surface(self.truth.mu, tuple(self.known))
                 self.version += 1
+
+    def worst_seen(self) -> float | None:
+        """The lowest mu of the patches touched so far (-), None before any."""
+        return min((p.mu for p in self.known), default=None)
 
     def surface(self) -> Surface:
         """The patches touched so far."""
@@ -494,6 +510,10 @@ class ClairvoyantBelief:
     def surface(self) -> Surface:
         """The true floor."""
         return self.truth
+
+    def worst_seen(self) -> float | None:
+        """None: knowing where every patch lies, it needs no caution about where the next one may be."""
+        return None
 
     def mu_at(self, s: float) -> float:
         """The true mu."""

@@ -17,7 +17,8 @@ Per control period (the low level's rate): update the body estimate with the
 IMU and the pose; detect slip and update the belief; whenever the belief
 changes, re-time the rest of the path on it (the velocity plan the NMPC
 prefers; planned at the NMPC's own friction margin, so that it asks for no
-more than the NMPC allows); solve the NMPC when due (every
+more than the NMPC allows; once a patch has been met, with the curves ahead
+at the speed such a patch could carry, :mod:`.curve_hazard`); solve the NMPC when due (every
 ``NmpcSettings.dt``), its friction circles at the belief stage by stage; read
 wheel-speed references off its plan at the middle of the last and of the
 next period (the encoders measure period means); step both adaptive PIDs.
@@ -38,6 +39,7 @@ from ..problem import Problem
 from ..sim.tracker import PathTracker
 from .adaptive_pid import AdaptationSettings, AdaptiveWheelPid
 from .base import DriverLimits, MpcStats, SensorReadingLike, sanitize_voltage
+from .curve_hazard import HazardSettings, curve_hazard_surface
 from .estimator import BodyEstimator, EstimatorNoise, ImuPoseReading
 from .friction_belief import FrictionBeliefLike
 from .nmpc.ocp import Ocp
@@ -98,6 +100,8 @@ class HighLevelController:
         A prebuilt OCP for ``settings`` (building takes a fraction of a second).
     name
         Name reported by the simulator.
+    hazard
+        Caution in the curves ahead once a patch has been met (:mod:`.curve_hazard`); None: none.
     """
 
     telemetry_names = tuple(m.name.lower() for m in Telemetry)
@@ -116,8 +120,10 @@ class HighLevelController:
         settings: NmpcSettings = NmpcSettings(),
         ocp: Ocp | None = None,
         name: str = "combined",
+        hazard: HazardSettings | None = None,
     ) -> None:
         self.name = name
+        self.hazard = hazard
         self.problem = problem
         self.period = period
         self.horizon = horizon
@@ -152,7 +158,17 @@ class HighLevelController:
         if self.planner is None:
             return None
         self.replans += 1
-        return replan(self.problem, s, v, self.planner, self.belief.surface().scaled(self.settings.mu_margin))
+        surface = self.belief.surface()
+        margin = self.settings.mu_margin
+        worst = self.belief.worst_seen() if self.hazard is not None else None
+        if worst is not None and self.hazard is not None:
+            cautious = curve_hazard_surface(surface, self.problem.path, s, v, worst, self.belief.mu_at(s), self.hazard)
+            if cautious is not surface:
+                plan = replan(self.problem, s, v, self.planner, cautious.scaled(margin))
+                # Caution only while the time limit allows it, with a reserve for what the floor may still hold.
+                if plan is not None and self._t + plan.duration <= self.horizon - self.hazard.time_reserve:
+                    return plan
+        return replan(self.problem, s, v, self.planner, surface.scaled(margin))
 
     @property
     def mu_estimate(self) -> float | None:

@@ -8,7 +8,7 @@ New controllers (the NMPC and the combined supervisor) register here.
 from __future__ import annotations
 
 import dataclasses
-from typing import Callable, Literal
+from typing import TYPE_CHECKING, Callable, Literal
 
 from ..planning.heuristic import plan_heuristic
 from ..planning.result import VelocityPlan
@@ -16,6 +16,9 @@ from ..planning.trajectory import Trajectory
 from ..problem import Problem
 from ..surface import Surface
 from .base import Controller
+
+if TYPE_CHECKING:
+    from .curve_hazard import HazardSettings
 from .low_level import LowLevelController, LowLevelDesign
 
 ControllerName = Literal["low", "fixed", "nmpc", "combined", "perfect-detection", "clairvoyant"]
@@ -70,6 +73,17 @@ def _margin(surface: Surface) -> Surface:
 BeliefKind = Literal["learned", "nominal", "touch", "clairvoyant"]
 
 
+def _hazard(kind: BeliefKind, option: object) -> "HazardSettings | None":
+    """The curve hazard of a controller: the learning ones have it unless ``option`` is False (or its settings)."""
+    from .curve_hazard import HazardSettings
+
+    if kind not in ("learned", "touch") or option is False:
+        return None
+    if isinstance(option, dict):
+        return HazardSettings(**option)
+    return option if isinstance(option, HazardSettings) else HazardSettings()
+
+
 def _high(kind: BeliefKind, name: str) -> Builder:
     def build(problem: Problem, trajectory: Trajectory, period: float, horizon: float, **options: object) -> Controller:
         from . import friction_belief as fb
@@ -101,6 +115,7 @@ def _high(kind: BeliefKind, name: str) -> Builder:
             problem, trajectory, period, horizon, belief=belief, detector=detector,
             planner=replan_planner if options.get("replan", True) else None, mode=mode,
             settings=settings, name=name,  # type: ignore[arg-type]
+            hazard=_hazard(kind, options.get("hazard", True)),
         )
 
     return build
@@ -139,7 +154,9 @@ def build_controller(
 
     The high level takes ``nmpc_mode`` (a :class:`~.nmpc.settings.SolveMode` value),
     ``nmpc_settings`` (:class:`~.nmpc.settings.NmpcSettings`), ``replan`` (False: never re-time the
-    reference, neither when the belief changes nor as the fallback after failed solves) and, for ``combined``, ``belief_settings``
+    reference, neither when the belief changes nor as the fallback after failed solves), ``hazard``
+    (False: no caution in the curves after a patch, :mod:`.curve_hazard`; ``combined`` and
+    ``perfect-detection`` have it) and, for ``combined``, ``belief_settings``
     (:class:`~.friction_belief.BeliefSettings`) and ``slip_overrides`` (fields of
     :class:`~.slip.SlipSettings` replaced in the problem's detector settings). The ablations of a
     mechanism (the tests' and the tuning's) go through these options.

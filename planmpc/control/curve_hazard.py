@@ -1,0 +1,109 @@
+"""Caution in the curves ahead once the floor has shown a patch: the re-timing's hazard floor.
+
+The floor model of :mod:`.friction_belief` has patches at unknown places. Slip
+evidence tells where one patch lies and how slippery it is; it also tells that
+*this* floor has patches that slippery. A patch that begins at a curve's entry
+(or inside it) cannot be detected before the driven wheels are on it, at the
+curve's speed, and from there no reaction holds the path when the patch cannot
+carry that speed's lateral force: handed the patch's true mu the instant a
+wheel touched it (``perfect-detection``), the combined controller still left
+the path by 0.3-1.6 m on 9 of the 12 ``mixed`` scenarios (0-199) that it did
+not complete, 8 of which had met a patch before.
+
+So once a patch of mu ``mu_seen`` (the lowest seen) has been met, the re-timed
+plan drives every curve ahead at the speed a patch of ``mu_seen`` could carry,
+where the belief allows more. This shapes the plan only, the NMPC's speed
+preference; its friction circles stay at the belief, so on a dry curve it may
+still use the grip it has to hold the path (the belief's evidence is not
+stretched over the curve). The cost is time in the curves after a patch,
+never path accuracy.
+
+A curve too close to brake for (from the robot's speed down to the hazard
+speed, at ``brake_share`` of the believed friction where the robot is) keeps
+the belief's friction: demanding the braking there would ask for more than the
+floor gives, which is what slides a robot wide. And caution spends only spare
+time: the controller (:class:`.high_level.HighLevelController`) takes the
+cautious plan only when it still ends ``time_reserve`` before the run's time
+limit, and plans on the belief alone otherwise.
+
+Assumptions: a point-mass estimate of the hazard speed (``sqrt(mu g R)``) is
+used only to judge whether a curve is far enough ahead; the plan itself comes
+from the optimal planner on the resulting floor, with its full traction model.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+from ..geometry import Path
+from ..quasistatic import GRAVITY
+from ..surface import Patch, Surface
+
+
+@dataclass(frozen=True)
+class HazardSettings:
+    """Settings of the curve hazard.
+
+    Attributes
+    ----------
+    blend : the curves are capped at ``mu_seen + blend * (mu_0 - mu_seen)`` (0: the worst patch seen; 1: no cap)
+    brake_share : fraction of the believed friction (at the robot) counted on to brake for a curve ahead (-)
+    margin : extra distance (m) before a curve's entry that the braking must leave
+    time_reserve : the cautious plan is taken only if it ends this long (s) before the run's time limit;
+        otherwise the belief's plan (caution spends spare time, never the time a recovery may need)
+    """
+
+    blend: float = 0.0
+    brake_share: float = 0.5
+    margin: float = 0.5
+    time_reserve: float = 2.0
+
+
+def curve_hazard_surface(
+    surface: Surface, path: Path, s: float, v: float, mu_seen: float, mu_here: float, settings: HazardSettings = HazardSettings()
+) -> Surface:
+    """``surface`` with every curve ahead of ``s`` (m) capped at ``mu_seen`` where it is higher.
+
+    Parameters
+    ----------
+    surface
+        The floor the re-timing would plan on (the belief's, arc lengths on ``path``).
+    path
+        The path.
+    s, v
+        The robot's progress (m) and speed (m/s).
+    mu_seen
+        The lowest friction of the patches met so far (-).
+    mu_here
+        The believed friction at the robot (-), for the braking to the first curves.
+    settings
+        See :class:`HazardSettings`.
+
+    Returns
+    -------
+    Surface
+        The same default mu; the belief's patches, then one patch per capped curve stretch (later
+        patches override earlier ones), each at ``min(mu_seen, belief)``.
+    """
+    mu_seen = mu_seen + settings.blend * max(0.0, surface.mu - mu_seen)
+    bounds = path.boundaries
+    brake = max(settings.brake_share * mu_here * GRAVITY, 1e-6)
+    added: list[Patch] = []
+    for i, sec in enumerate(path.sections):
+        a, b = float(bounds[i]), float(bounds[i + 1])
+        kappa = abs(sec.curvature)
+        if kappa == 0.0 or b <= s:
+            continue
+        v_hazard = math.sqrt(mu_seen * GRAVITY / kappa)
+        needed = max(0.0, v * v - v_hazard * v_hazard) / (2.0 * brake) + settings.margin
+        if a < s or a - s < needed:
+            continue  # on the curve already, or too close to brake for it: the belief decides
+        cuts = sorted({a, b, *(x for p in surface.patches for x in (p.s_start, p.s_end) if a < x < b)})
+        for lo, hi in zip(cuts[:-1], cuts[1:]):
+            mu = float(surface.mu_at_s(0.5 * (lo + hi)))
+            if mu > mu_seen:
+                added.append(Patch(lo, hi, mu_seen))
+    if not added:
+        return surface
+    return Surface(surface.mu, surface.patches + tuple(added))
