@@ -2,7 +2,8 @@
 
 Exit status (docs/cli.md): 0 done; 2 bad input (one line on stderr naming
 file, key, expected vs got); 3 a well-formed problem that cannot be solved;
-1 an internal failure (traceback only with ``--debug``).
+4 ``bench --compare``: a benchmark ratio regressed; 1 an internal failure
+(traceback only with ``--debug``).
 
 The subcommands live in :mod:`planmpc.commands`, one module each. Heavy
 libraries (casadi, matplotlib) are imported inside the commands that need

@@ -50,7 +50,11 @@ CASES: dict[str, list[list[str]]] = {
     "simulate --json": [["simulate", "paper-fig4", "--controller", "low"], ["simulate", "{fig4_patch}", "--controller", "combined"]],
     "simulate --csv": [["simulate", "paper-fig4", "--controller", name] for name in ("low", "fixed", "nmpc", "combined")],
     "experiment --json": [["experiment", "{fig4_patch}", "--out", "{tmp}/exp"]],
-    "bench --json": [["bench", "--quick", "--only", "planning"]],
+    "bench --json": [
+        ["bench", "--quick", "--only", "planning"],
+        # the comparison's names (a factor no run can exceed: the names are checked, not the timings)
+        ["bench", "--quick", "--only", "planning", "--compare", str(ROOT / "benchmarks" / "baseline.json"), "--max-slowdown", "1e9"],
+    ],
     "bound --json": [["bound", "{fig4_ice}"]],
     "sweep --json": [["sweep", "paper-fig4", "--controllers", "low,nmpc", "--out", "{tmp}/sweep", "--no-figures"]],
     # Not a --json or --csv section: checked against the lines a sweep writes in tests/test_sweep_cli.py.
