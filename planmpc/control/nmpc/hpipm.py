@@ -2,14 +2,19 @@
 
 CasADi ships HPIPM (``libhpipm.so`` beside CasADi's own libraries) and reaches it
 through its ``conic`` interface, which converts the sparse QP into HPIPM's stage
-blocks on every call; on the NMPC's QP (20 stages, 7 states, 4 inputs, 6
-nonlinear rows per stage) that interface costs about 0.5 ms a call and 0.1 ms
-an iteration, against some tens of microseconds for HPIPM itself. This module
-calls the same library through ``ctypes``: the dimensions, the QP, the
-solution, the solver's arguments and its workspace are created once; each
-solve scatters the linearisation's numbers into preallocated stage blocks with
-index maps computed once (numpy fancy indexing), hands them over in one
-``d_ocp_qp_set_all`` call, and reads the step back in one ``d_ocp_qp_sol_get_all``.
+blocks on every call. This module calls the same library through ``ctypes``:
+the dimensions, the QP, the solution, the solver's arguments and its workspace
+are created once; each solve scatters the linearisation's numbers into
+preallocated stage blocks with index maps computed once (numpy fancy indexing),
+hands them over in one ``d_ocp_qp_set_all`` call, and reads the step back in one
+``d_ocp_qp_sol_get_all``.
+
+Measured on the NMPC's QP (20 stages, 7 states, 4 inputs, 6 nonlinear rows per
+stage; 325 QPs of the icy-arcs combined run, both routes on the same numbers):
+1.54 ms a solve (median) against 1.66 ms through CasADi; of it the scatter
+0.12 ms, ``set_all`` 0.04 ms, reading the solution 0.03 ms, and HPIPM's interior
+point itself 0.11-0.15 ms an iteration (9 iterations median): CasADi's BLASFEO is
+the generic C build, so HPIPM's own iterations are most of the time either way.
 
 The QP is the one of :mod:`.rti`, in the step ``d`` from the linearisation point:
 
@@ -204,8 +209,7 @@ class HpipmOcpQp:
         for k in range(N + 1):
             self.idxbx.data[self.idxbx.offsets[k] : self.idxbx.offsets[k + 1]] = idxbx[k]
             self.idxbu.data[self.idxbu.offsets[k] : self.idxbu.offsets[k + 1]] = idxbu[k]
-        self.ux = _Blocks([nus[k] + 0 for k in range(N + 1)])
-        self.xx = _Blocks(nxs)
+        self.ux, self.xx = _Blocks(nus), _Blocks(nxs)  # the solution's inputs and states
         self.pi = _Blocks([nx] * N)
         nb = [nbx[k] + nbu[k] for k in range(N + 1)]
         self.lam = [_Blocks(nb), _Blocks(nb), _Blocks(ng), _Blocks(ng), _Blocks([0] * (N + 1)), _Blocks([0] * (N + 1))]
@@ -270,9 +274,7 @@ class HpipmOcpQp:
         self._bx_src = as_idx([ocp.ix[k][i] for k in range(N + 1) for i in idxbx[k]])
         self._bu_src = as_idx([ocp.iu[k][i] for k in K for i in idxbu[k]])
         self._lbg_dyn, self._lbg_ng, self._ubg_ng = ocp.lbg[self._dyn_rows], ocp.lbg[self._ng_rows], ocp.ubg[self._ng_rows]
-        self._x_of_z = self._q_src
-        self._u_of_z = self._r_src
-        self._u_out = np.zeros(N * nu)
+        self._x_of_z, self._u_of_z = self._q_src, self._r_src  # where each stage's states and inputs sit in z
         self._set_args = [
             self.A.pointers, self.B.pointers, self.b.pointers, self.Q.pointers, self.S.pointers, self.R.pointers,
             self.q.pointers, self.r.pointers, self.idxbx.pointers, self.lbx.pointers, self.ubx.pointers,

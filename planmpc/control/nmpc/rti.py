@@ -23,8 +23,9 @@ QP solvers (:class:`QpSolver`):
   feasible. Where CasADi's HPIPM library cannot be loaded, the same solver
   through CasADi's interface;
 - ``hpipm-casadi``: the same HPIPM through CasADi's ``conic`` interface, which
-  rebuilds the stage blocks from the sparse QP on every call (about 1.5 ms a
-  solve on the NMPC's QP, against about 0.1 ms called directly);
+  rebuilds the stage blocks from the sparse QP on every call (1.66 ms a solve
+  on the NMPC's QP against 1.54 ms called directly: most of either is HPIPM's
+  own iterations, see :mod:`.hpipm`);
 - ``osqp``: OSQP's ADMM on the same QP, set up once with the sparsity and
   updated with the numbers, warm started with the previous duals moved one
   stage ahead; it needs hundreds of iterations when the friction rows become
@@ -35,6 +36,7 @@ QP solvers (:class:`QpSolver`):
 
 from __future__ import annotations
 
+import dataclasses
 import hashlib
 import time
 from collections import OrderedDict
@@ -101,7 +103,9 @@ def _linearisation_function(ocp: Ocp, upper: bool, compile: bool) -> _Linearisat
     grad = ca.mtimes(jr.T, ocp.residuals) + ca.gradient(ocp.linear_cost, z)
     # The function bakes the robot, limits and settings in: name it by them, so that the compiled
     # library (cached on disk, see planmpc.dynamics.compile) is found again, and never confused.
-    name = hashlib.sha1(repr((type(ocp).__name__, upper, ocp.robot, ocp.limits, ocp.settings)).encode()).hexdigest()[:12]
+    # The QP solver does not enter the function (only ``upper`` does): leave it out of the name.
+    settings = dataclasses.replace(ocp.settings, qp_solver="")
+    name = hashlib.sha1(repr((type(ocp).__name__, upper, ocp.robot, ocp.limits, settings)).encode()).hexdigest()[:12]
     fn = ca.Function(f"nmpc_rti_{name}", [z, p], [ca.vertcat(*jac.nonzeros()), ocp.g, ca.vertcat(*hess.nonzeros()), grad])
     gfn = ca.Function(f"nmpc_rtig_{name}", [z, p], [ocp.g])
     built = _LinearisationFunction(
