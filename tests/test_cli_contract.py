@@ -52,8 +52,9 @@ CASES: dict[str, list[list[str]]] = {
     "experiment --json": [["experiment", "{fig4_patch}", "--out", "{tmp}/exp"]],
     "bench --json": [
         ["bench", "--quick", "--only", "planning"],
-        # the comparison's names (a factor no run can exceed: the names are checked, not the timings)
-        ["bench", "--quick", "--only", "planning", "--compare", str(ROOT / "benchmarks" / "baseline.json"), "--max-slowdown", "1e9"],
+        # the comparison's names: a saved run judged against the committed baseline (a factor no ratio exceeds)
+        ["bench", "--results", "{bench_json}", "--compare", str(ROOT / "benchmarks" / "baseline.json"), "--only", "planning",
+         "--max-slowdown", "1e9"],
     ],
     "bound --json": [["bound", "{fig4_ice}"]],
     "sweep --json": [["sweep", "paper-fig4", "--controllers", "low,nmpc", "--out", "{tmp}/sweep", "--no-figures"]],
@@ -127,7 +128,11 @@ def _argv(argv: list[str], tmp_path: Path) -> list[str]:
     patched.write_text((PROBLEMS_DIR / "paper-fig4.toml").read_text() + "\n[surface]\nmu = 0.8\n[[surface.patches]]\ns = [5.2, 6.0]\nmu = 0.3\n")
     ice = tmp_path / "fig4-ice.toml"  # ice across its arc: a bound that is not zero
     ice.write_text((PROBLEMS_DIR / "paper-fig4.toml").read_text() + "\n[surface]\nmu = 0.8\n[[surface.patches]]\ns = [4.0, 5.0]\nmu = 0.15\n")
-    return [a.format(tmp=tmp_path, robot_with_body=robot, fig4_patch=patched, fig4_ice=ice) for a in argv]
+    bench = tmp_path / "bench.json"  # a saved 'bench --json' with one entry of the baseline and one new
+    entries = [("heuristic two passes, 100 sections", 0.1), ("a new entry", 1.0)]
+    bench.write_text(json.dumps({"quick": True, "benchmarks": [
+        {"name": n, "median_ms": 1.0, "p95_ms": 1.0, "runs": 3, "baseline": "b", "ratio": r, "note": ""} for n, r in entries]}))
+    return [a.format(tmp=tmp_path, robot_with_body=robot, fig4_patch=patched, fig4_ice=ice, bench_json=bench) for a in argv]
 
 
 def written(section: str, argv: list[str], tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> set[str]:

@@ -10,19 +10,28 @@ import pytest
 from planmpc.control.nmpc import NmpcSettings, Ocp
 from planmpc.control.nmpc import rti
 from planmpc.control.nmpc.hpipm import HpipmOcpQp, HpipmUnavailable
-from planmpc.loader import load_problem
+from planmpc.loader import PROBLEMS_DIR, load_problem, parse_problem
+
+
+def icy_fig4():
+    """paper-fig4 with ice across its arc: QPs with friction rows active, and the belief dropping."""
+    import tomllib
+
+    path = PROBLEMS_DIR / "paper-fig4.toml"
+    data = tomllib.loads(path.read_text() + "\n[surface]\nmu = 0.8\n[[surface.patches]]\ns = [4.0, 5.0]\nmu = 0.15\n")
+    return parse_problem(data, path)
 
 
 @pytest.fixture(scope="module")
 def qps():
-    """Ten QPs of the icy-arcs combined run, as the direct backend received them (linearisation and bounds)."""
+    """QPs of a combined run on paper-fig4 with ice on its arc, as the direct backend received them (linearisation and bounds)."""
     from planmpc.sim.simulator import simulate
 
     captured: list[tuple[rti._HpipmBackend, dict[str, np.ndarray]]] = []
     solve = rti._HpipmBackend.solve
 
     def spy(self, guess, lbz, ubz, shift):  # type: ignore[no-untyped-def]
-        if len(captured) < 400:
+        if len(captured) < 200:
             lin = self.lin
             captured.append((self, {"jac": lin.jac.copy(), "g": lin.g.copy(), "hess": lin.hess.copy(), "grad": lin.grad.copy(),
                                     "guess": guess.copy(), "lbz": lbz.copy(), "ubz": ubz.copy()}))
@@ -30,11 +39,11 @@ def qps():
 
     rti._HpipmBackend.solve = spy  # type: ignore[method-assign]
     try:
-        simulate(load_problem("icy-arcs"), "combined", 0)
+        simulate(icy_fig4(), "combined", 0)
     finally:
         rti._HpipmBackend.solve = solve  # type: ignore[method-assign]
-    assert len(captured) >= 200
-    return captured[::40]
+    assert len(captured) >= 60
+    return captured[::8]
 
 
 def test_direct_steps_equal_casadis_hpipm_and_osqp(qps):
