@@ -80,6 +80,11 @@ def test_bad_baselines_are_input_errors(tmp_path, capsys):
     assert main(["-q", "bench", "--compare", str(bad), "--max-slowdown", "0.5"]) == 2
     err = capsys.readouterr().err
     assert err.count("\n") == 2 and "none.json" in err
+    # a saved run whose entry lacks its times: one line naming the entry, not an internal error
+    broken = tmp_path / "broken.json"
+    broken.write_text(json.dumps({"quick": True, "benchmarks": [{"name": "x", "ratio": 0.5}]}))
+    assert main(["-q", "bench", "--results", str(broken)]) == 2
+    assert "broken.json: benchmarks[0]: expected an object with name" in capsys.readouterr().err
 
 
 def test_the_committed_baseline_loads():

@@ -99,6 +99,27 @@ def load_ratios(path: str | Path) -> tuple[dict[str, float], dict[str, Any]]:
     return ratios, doc
 
 
+def results_of(doc: dict[str, Any], path: str | Path) -> list[BenchResult]:
+    """The entries of a saved ``planmpc bench --json`` document.
+
+    Raises
+    ------
+    InputError
+        When ``doc`` has no ``benchmarks`` list, or an entry lacks a name or its times.
+    """
+    entries = doc.get("benchmarks") if isinstance(doc, dict) else None
+    if not isinstance(entries, list):
+        raise InputError("expected the output of 'planmpc bench --json' (a 'benchmarks' list)", file=path)
+    fields = BenchResult.__dataclass_fields__
+    out: list[BenchResult] = []
+    for i, entry in enumerate(entries):
+        try:
+            out.append(BenchResult(**{k: v for k, v in entry.items() if k in fields}))
+        except (TypeError, AttributeError):
+            raise InputError("expected an object with name, median_ms, p95_ms and runs", file=path, key=f"benchmarks[{i}]") from None
+    return out
+
+
 def compare_ratios(ratios: dict[str, float], baseline: dict[str, float], max_slowdown: float = MAX_SLOWDOWN) -> list[RatioChange]:
     """Each entry of the run and of the baseline, judged (baseline order, then the new entries)."""
     out: list[RatioChange] = []

@@ -14,8 +14,7 @@ EXIT_REGRESSED = 4
 
 def cmd_bench(args: argparse.Namespace) -> int:
     from ..benchmarks import format_table, run_all
-    from ..benchmarks.harness import BenchResult
-    from ..benchmarks.regression import Verdict, baseline_document, compare_ratios, format_changes, load_ratios, ratios_of, regressed
+    from ..benchmarks.regression import Verdict, baseline_document, compare_ratios, format_changes, load_ratios, ratios_of, regressed, results_of
     from ..errors import InputError
     from ..files import check_writable, write_text_atomic
 
@@ -27,9 +26,7 @@ def cmd_bench(args: argparse.Namespace) -> int:
         check_writable(args.save_baseline, key="--save-baseline")
     if args.results:
         _, doc = load_ratios(args.results)
-        if not isinstance(doc.get("benchmarks"), list):
-            raise InputError("expected the output of 'planmpc bench --json' (a 'benchmarks' list)", file=args.results)
-        results = [BenchResult(**{k: b.get(k) for k in BenchResult.__dataclass_fields__ if k in b}) for b in doc.get("benchmarks", [])]
+        results = results_of(doc, args.results)
         quick = bool(doc.get("quick", args.quick))
     else:
         results = run_all(quick=args.quick, only=args.only)

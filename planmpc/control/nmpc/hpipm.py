@@ -155,7 +155,7 @@ class HpipmOcpQp:
         lib = load_library()
         self._lib = lib
         N, nx, nu, ngs = ocp.N, ocp.nx, ocp.nu, ocp.n_nonlinear
-        self.N, self.inf = N, float(inf_bound)
+        self.inf = float(inf_bound)
         stride = nx + nu
         per = nx + ngs
         if ocp.nz != N * stride + nx or ocp.g.shape[0] != N * per:
@@ -221,51 +221,50 @@ class HpipmOcpQp:
             k, i = divmod(int(v), stride)
             return (k, "x", i) if i < nx else (k, "u", i - nx)
 
-        # The Jacobian: dynamics rows give -A, -B (and +I for x_{k+1}); nonlinear rows give C, D.
-        a_dst, a_src, b_dst, b_src, c_dst, c_src, d_dst, d_src, ident = ([] for _ in range(9))
+        # Where each Jacobian and Hessian non-zero goes: (block, its rows per stage, sign) by the kinds of its
+        # row and column. Dynamics rows give -A, -B (and the identity for x_{k+1}, checked, not stored);
+        # nonlinear rows give C, D; the Hessian gives Q (x, x), R (u, u) and S (u row, x column); its
+        # (x row, u column) entries are S's transpose and are skipped.
+        jac_targets = {("dyn", "x"): (self.A, nx, -1.0), ("dyn", "u"): (self.B, nx, -1.0),
+                       ("con", "x"): (self.C_, ngs, 1.0), ("con", "u"): (self.D, ngs, 1.0)}
+        hess_targets = {("x", "x"): (self.Q, nx, 1.0), ("u", "u"): (self.R, nu, 1.0), ("u", "x"): (self.S, nu, 1.0)}
+        jac_entries: dict[tuple[str, str], tuple[list[int], list[int]]] = {key: ([], []) for key in jac_targets}
+        hess_entries: dict[tuple[str, str], tuple[list[int], list[int]]] = {key: ([], []) for key in hess_targets}
+        ident: list[int] = []
         for j, (row, col) in enumerate(zip(jac_rows, jac_cols)):
             k, i = divmod(int(row), per)
             kc, kind, ic = stage_of(col)
-            if i < nx:  # dynamics row i of stage k
-                if kc == k + 1 and kind == "x":
-                    if ic != i:
-                        raise HpipmUnavailable("a dynamics row couples x_{k+1} beyond the identity")
-                    ident.append(j)
-                elif kc == k and kind == "x":
-                    a_dst.append(self.A.offsets[k] + ic * nx + i); a_src.append(j)
-                elif kc == k and kind == "u":
-                    b_dst.append(self.B.offsets[k] + ic * nx + i); b_src.append(j)
-                else:
-                    raise HpipmUnavailable("a dynamics row reaches beyond its stage")
-            else:
-                r = i - nx
-                if kc == k and kind == "x":
-                    c_dst.append(self.C_.offsets[k] + ic * ngs + r); c_src.append(j)
-                elif kc == k and kind == "u":
-                    d_dst.append(self.D.offsets[k] + ic * ngs + r); d_src.append(j)
-                else:
-                    raise HpipmUnavailable("a constraint row reaches beyond its stage")
+            rows = "dyn" if i < nx else "con"
+            if rows == "dyn" and kc == k + 1 and kind == "x":
+                if ic != i:
+                    raise HpipmUnavailable("a dynamics row couples x_{k+1} beyond the identity")
+                ident.append(j)
+                continue
+            if kc != k:
+                raise HpipmUnavailable(f"a {'dynamics' if rows == 'dyn' else 'constraint'} row reaches beyond its stage")
+            block, height, _ = jac_targets[(rows, kind)]
+            dst, src = jac_entries[(rows, kind)]
+            dst.append(int(block.offsets[k]) + ic * height + (i if rows == "dyn" else i - nx))
+            src.append(j)
         if len(ident) != N * nx or not np.allclose(jac_sample[ident], 1.0):
             raise HpipmUnavailable("the dynamics rows are not x_{k+1} - F(x_k, u_k)")
-        # The Hessian: Q (x, x), R (u, u), S (u row, x column); the (x row, u column) entries are S's transpose.
-        q_dst, q_src, r_dst, r_src, s_dst, s_src = ([] for _ in range(6))
         for j, (row, col) in enumerate(zip(hess_rows, hess_cols)):
             kr, kind_r, ir = stage_of(row)
             kc, kind_c, ic = stage_of(col)
             if kr != kc:
                 raise HpipmUnavailable("the Hessian couples two stages")
-            k = kr
-            if kind_r == "x" and kind_c == "x":
-                q_dst.append(self.Q.offsets[k] + ic * nxs[k] + ir); q_src.append(j)
-            elif kind_r == "u" and kind_c == "u":
-                r_dst.append(self.R.offsets[k] + ic * nus[k] + ir); r_src.append(j)
-            elif kind_r == "u" and kind_c == "x":
-                s_dst.append(self.S.offsets[k] + ic * nus[k] + ir); s_src.append(j)
+            if (kind_r, kind_c) in hess_targets:
+                block, height, _ = hess_targets[(kind_r, kind_c)]
+                dst, src = hess_entries[(kind_r, kind_c)]
+                dst.append(int(block.offsets[kr]) + ic * height + ir)
+                src.append(j)
         as_idx = lambda v: np.asarray(v, dtype=np.intp)  # noqa: E731
-        self._maps = [(self.A.data, as_idx(a_dst), as_idx(a_src), -1.0), (self.B.data, as_idx(b_dst), as_idx(b_src), -1.0),
-                      (self.C_.data, as_idx(c_dst), as_idx(c_src), 1.0), (self.D.data, as_idx(d_dst), as_idx(d_src), 1.0)]
-        self._hmaps = [(self.Q.data, as_idx(q_dst), as_idx(q_src)), (self.R.data, as_idx(r_dst), as_idx(r_src)),
-                       (self.S.data, as_idx(s_dst), as_idx(s_src))]
+        #: (0: from jac, 1: from hess; the block's buffer, destinations, sources, sign): each solve's scatter.
+        self._scatter = [
+            (which, block.data, as_idx(entries[key][0]), as_idx(entries[key][1]), sign)
+            for which, targets, entries in ((0, jac_targets, jac_entries), (1, hess_targets, hess_entries))
+            for key, (block, _, sign) in targets.items()
+        ]
         # Vectors: gradient, constraint rows and bounds, by their positions in z and g.
         self._q_src = as_idx([ocp.ix[k][i] for k in range(N + 1) for i in range(nx)])
         self._r_src = as_idx([ocp.iu[k][i] for k in K for i in range(nu)])
@@ -273,8 +272,6 @@ class HpipmOcpQp:
         self._ng_rows = as_idx([k * per + nx + i for k in K for i in range(ngs)])
         self._bx_src = as_idx([ocp.ix[k][i] for k in range(N + 1) for i in idxbx[k]])
         self._bu_src = as_idx([ocp.iu[k][i] for k in K for i in idxbu[k]])
-        self._lbg_dyn, self._lbg_ng, self._ubg_ng = ocp.lbg[self._dyn_rows], ocp.lbg[self._ng_rows], ocp.ubg[self._ng_rows]
-        self._x_of_z, self._u_of_z = self._q_src, self._r_src  # where each stage's states and inputs sit in z
         self._set_args = [
             self.A.pointers, self.B.pointers, self.b.pointers, self.Q.pointers, self.S.pointers, self.R.pointers,
             self.q.pointers, self.r.pointers, self.idxbx.pointers, self.lbx.pointers, self.ubx.pointers,
@@ -296,10 +293,9 @@ class HpipmOcpQp:
         step (nz,), i.e. ``lbz - z_bar`` and ``ubz - z_bar``.
         """
         inf = self.inf
-        for out, dst, src, sign in self._maps:
-            out[dst] = jac[src] if sign > 0 else -jac[src]
-        for out, dst, src in self._hmaps:
-            out[dst] = hess[src]
+        numbers = (jac, hess)
+        for which, out, dst, src, sign in self._scatter:
+            out[dst] = sign * numbers[which][src]
         self.b.data[:] = lbg[self._dyn_rows] - g[self._dyn_rows]
         np.clip(lbg[self._ng_rows] - g[self._ng_rows], -inf, inf, out=self.lg.data[: len(self._ng_rows)])
         np.clip(ubg[self._ng_rows] - g[self._ng_rows], -inf, inf, out=self.ug.data[: len(self._ng_rows)])
@@ -317,6 +313,6 @@ class HpipmOcpQp:
         lib.d_ocp_qp_ipm_get_iter(self._ws, C.byref(self._iter))
         lib.d_ocp_qp_sol_get_all(*self._get_args)
         step = np.empty(self.nz)
-        step[self._x_of_z] = self.xx.data[: len(self._x_of_z)]
-        step[self._u_of_z] = self.ux.data[: len(self._u_of_z)]
+        step[self._q_src] = self.xx.data[: len(self._q_src)]  # the gradient's positions are the variables'
+        step[self._r_src] = self.ux.data[: len(self._r_src)]
         return step, int(self._iter.value), int(self._status.value)
