@@ -8,7 +8,7 @@ curve's speed, and from there no reaction holds the path when the patch cannot
 carry that speed's lateral force: handed the patch's true mu the instant a
 wheel touched it (``perfect-detection``), the combined controller still left
 the path by 0.3-1.6 m on 9 of the 12 ``mixed`` scenarios (0-199) that it did
-not complete, 8 of which had met a patch before.
+not complete (ae470cf's store); 8 of those 12 had met an earlier patch.
 
 So once a patch of mu ``mu_seen`` (the lowest seen) has been met, the re-timed
 plan drives every curve ahead at the speed a patch of ``mu_seen`` could carry,
