@@ -63,6 +63,17 @@ def version() -> str:
         return __version__
 
 
+class _VersionAction(argparse.Action):
+    """``--version``: the version looked up only when asked (importlib.metadata costs ~50 ms a start)."""
+
+    def __init__(self, option_strings: Sequence[str], dest: str = argparse.SUPPRESS, default: Any = argparse.SUPPRESS, help: str = "show program's version number and exit") -> None:
+        super().__init__(option_strings=option_strings, dest=dest, default=default, nargs=0, help=help)
+
+    def __call__(self, parser: argparse.ArgumentParser, namespace: argparse.Namespace, values: Any, option_string: str | None = None) -> None:
+        print(f"planmpc {version()}")  # on stdout, as argparse's own version action
+        parser.exit()
+
+
 class _Parser(argparse.ArgumentParser):
     """An ArgumentParser whose errors are one line with a did-you-mean, exit status 2."""
 
@@ -89,7 +100,7 @@ def build_parser() -> argparse.ArgumentParser:
         prog="planmpc",
         description="Motion planning and model predictive control of differential-drive mobile robots.",
     )
-    parser.add_argument("--version", action="version", version=f"planmpc {version()}")
+    parser.add_argument("--version", action=_VersionAction)
     _add_common(parser, top=True)
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
     for name in COMMAND_MODULES:

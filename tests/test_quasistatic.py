@@ -8,6 +8,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from planmpc.body import Load, loaded_mass_properties
+from planmpc import quasistatic
 from planmpc.quasistatic import GRAVITY, WheelForces, friction_use, wheel_forces
 from planmpc.robot import paper_robot
 
@@ -78,6 +79,30 @@ def test_friction_use_is_the_best_lateral_split(v, a, kappa, mu):
         assert lam == float("inf")  # a driven wheel lifts off: no traction at all
     else:
         assert lam == pytest.approx(_brute_friction_use(f, mu), rel=2e-3, abs=1e-6)
+
+
+def test_lateral_root_closed_form_equals_bisection(monkeypatch):
+    """The closed-form root of the lateral split meets 60 bisections to rounding, without its guard."""
+    rng = np.random.default_rng(7)
+    n = 20000
+    cr = rng.uniform(0.1, 100.0, n)
+    cl = cr * rng.choice([1.0, 0.5, 1.7, 1.0 + 1e-9], n) * rng.uniform(0.5, 1.5, n)
+    xr = rng.uniform(0.0, 1.5, n) * cr
+    xl = rng.uniform(0.0, 1.5, n) * cl
+    xr[::7] = 0.0
+    xl[::11] = 0.0
+    fy = rng.uniform(0.0, 3.0, n) * (cr + cl) * rng.choice([1.0, 1e-6], n)
+    lo = np.maximum(xr / cr, xl / cl)
+    hi = np.maximum(lo, (xr + xl + fy) / np.minimum(cr, cl)) + 1e-12
+    room = np.sqrt(np.maximum((lo * cr) ** 2 - xr**2, 0)) + np.sqrt(np.maximum((lo * cl) ** 2 - xl**2, 0)) - fy
+    need = room < 0
+    args = [x[need] for x in (cr, cl, xr, xl, fy, lo, hi)]
+    reference = quasistatic._bisect_lateral_root(*args)
+    guarded: list[int] = []
+    monkeypatch.setattr(quasistatic, "_bisect_lateral_root", lambda *a: guarded.append(len(a[0])) or reference[: len(a[0])])
+    root = quasistatic._lateral_root(*args)
+    assert need.sum() > 5000 and not guarded
+    np.testing.assert_allclose(root, reference, rtol=2e-15, atol=0)
 
 
 def test_friction_use_vectorised_and_lifted_wheel():

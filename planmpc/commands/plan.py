@@ -53,7 +53,7 @@ def parse_grid(text: str) -> int:
 
 def add_optimal_options(p: argparse.ArgumentParser, default_solver: bool = False) -> None:
     """``--grid N`` and ``--solver fast|exact`` of the optimal profile."""
-    from ..planning.optimal import DEFAULT_GRID, INTERVALS_PER_PIECE, OPTIMAL_SOLVERS
+    from ..planning.grid import DEFAULT_GRID, INTERVALS_PER_PIECE, OPTIMAL_SOLVERS
 
     p.add_argument(
         "--grid", type=parse_grid, metavar="N", default=None,

@@ -10,27 +10,31 @@ from __future__ import annotations
 import dataclasses
 from typing import TYPE_CHECKING, Callable, Literal
 
-from ..planning.heuristic import plan_heuristic
-from ..planning.result import VelocityPlan
-from ..planning.trajectory import Trajectory
-from ..problem import Problem
 from ..surface import Surface
-from .base import Controller
 
+# The builders import their controllers when called: naming the controllers (the command line's
+# --controller choices) imports none of them.
 if TYPE_CHECKING:
+    from ..planning.result import VelocityPlan
+    from ..planning.trajectory import Trajectory
+    from ..problem import Problem
+    from .base import Controller
     from .curve_hazard import HazardSettings
-from .low_level import LowLevelController, LowLevelDesign
 
 ControllerName = Literal["low", "fixed", "nmpc", "combined", "perfect-detection", "clairvoyant"]
-Builder = Callable[..., Controller]  # (problem, trajectory, period, horizon, **options) -> controller
+Builder = Callable[..., "Controller"]  # (problem, trajectory, period, horizon, **options) -> controller
 
 
 def _low(problem: Problem, trajectory: Trajectory, period: float, horizon: float, **options: object) -> Controller:
+    from .low_level import LowLevelController, LowLevelDesign
+
     along = problem.mass_properties_along if problem.loads else None
     return LowLevelController(problem.robot, trajectory, period, horizon, LowLevelDesign(), mu=problem.surface.mu, name="low", props_along=along)
 
 
 def _fixed(problem: Problem, trajectory: Trajectory, period: float, horizon: float, **options: object) -> Controller:
+    from .low_level import LowLevelController, LowLevelDesign
+
     design = LowLevelDesign(adaptation=None)
     along = problem.mass_properties_along if problem.loads else None
     return LowLevelController(problem.robot, trajectory, period, horizon, design, mu=problem.surface.mu, name="fixed", props_along=along)
@@ -128,6 +132,8 @@ _FIRST_PLAN = {"nmpc": nominal_floor_plan, "combined": nominal_floor_plan, "perf
 def default_plan(name: str, problem: Problem) -> VelocityPlan:
     """The plan a controller starts from unless told otherwise: the paper's heuristic for the low level,
     the traction-aware optimum on the nominal floor for the high level (on the true floor for the clairvoyant one)."""
+    from ..planning.heuristic import plan_heuristic
+
     first = _FIRST_PLAN.get(name)
     return first(problem) if first is not None else plan_heuristic(problem)
 

@@ -11,6 +11,7 @@ intervals are shared out over the pieces in proportion to their lengths
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Literal
 
 import numpy as np
 from numpy.typing import NDArray
@@ -19,6 +20,21 @@ from .pieces import Pieces
 
 FloatArray = NDArray[np.float64]
 IntArray = NDArray[np.intp]
+
+
+OptimalSolver = Literal["fast", "exact"]
+#: The solvers ``plan --solver`` offers (here, not in :mod:`.optimal`, so that the command line's
+#: parser can name them without importing the solvers).
+OPTIMAL_SOLVERS: tuple[OptimalSolver, ...] = ("fast", "exact")
+#: Default number of grid intervals (paths with more than a quarter as many pieces get :func:`auto_grid`).
+DEFAULT_GRID = 1000
+#: Grid intervals per piece on paths with many pieces.
+INTERVALS_PER_PIECE = 4
+
+
+def auto_grid(n_pieces: int) -> int:
+    """The grid size used when none is given: :data:`DEFAULT_GRID`, or four intervals per piece if that is more."""
+    return max(DEFAULT_GRID, INTERVALS_PER_PIECE * n_pieces)
 
 
 class GridTooSmall(ValueError):

@@ -25,14 +25,14 @@ from __future__ import annotations
 
 import time
 from dataclasses import dataclass
-from typing import Literal
-
 import numpy as np
 from numpy.typing import NDArray
 
 from ..problem import Problem
 from .constraints import AccelBox, Constraint, SpeedCap, build_constraints
-from .grid import Grid, build_grid
+# The grid sizes and solver names live in .grid (the command line names them without importing the
+# solvers); they stay importable from here.
+from .grid import DEFAULT_GRID, INTERVALS_PER_PIECE, OPTIMAL_SOLVERS, Grid, OptimalSolver, auto_grid, build_grid  # noqa: F401
 from .pieces import Pieces, build_pieces
 from .reachability import GridProfile, solve_fast, standstill_check
 from .result import PlanStatus, SectionTable, VelocityPlan
@@ -40,18 +40,6 @@ from .trajectory import Trajectory
 
 FloatArray = NDArray[np.float64]
 
-OptimalSolver = Literal["fast", "exact"]
-#: The solvers ``plan --solver`` offers.
-OPTIMAL_SOLVERS: tuple[OptimalSolver, ...] = ("fast", "exact")
-#: Default number of grid intervals (paths with more than a quarter as many pieces get :func:`auto_grid`).
-DEFAULT_GRID = 1000
-#: Grid intervals per piece on paths with many pieces.
-INTERVALS_PER_PIECE = 4
-
-
-def auto_grid(n_pieces: int) -> int:
-    """The grid size used when none is given: :data:`DEFAULT_GRID`, or four intervals per piece if that is more."""
-    return max(DEFAULT_GRID, INTERVALS_PER_PIECE * n_pieces)
 #: |a| (m/s^2) below which an interval counts as cruising in the section table.
 _CRUISE_TOL = 1e-6
 

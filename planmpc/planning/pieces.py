@@ -130,7 +130,9 @@ def breakpoints(problem: Problem) -> FloatArray:
     """Sorted arc lengths (m) where the physics may change: sections, patches, load events, the ends."""
     length = problem.path.length
     cuts = [*problem.path.boundaries, *problem.surface.breakpoints(), *load_events(problem.loads)]
-    s = np.unique(np.clip(np.asarray(cuts, dtype=float), 0.0, length))
+    # np.sort, not np.unique: the merge below drops the duplicates too, and np.unique's first call
+    # imports numpy.ma (40-70 ms of a fresh `planmpc plan`).
+    s = np.sort(np.clip(np.asarray(cuts, dtype=float), 0.0, length))
     keep = np.concatenate([[True], np.diff(s) > MERGE_TOL])
     s = s[keep]
     s[-1] = length

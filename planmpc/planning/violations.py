@@ -2,7 +2,9 @@
 
 It samples a :class:`~planmpc.planning.trajectory.Trajectory` densely, segment
 by segment (both ends of every segment with that segment's own acceleration,
-and points at most ``dt`` apart in between), evaluates the project's models
+and points at most ``dt`` apart in between; on a segment of constant speed,
+where every model is constant between piece boundaries, both sides of each
+piece boundary instead), evaluates the project's models
 there (:func:`planmpc.quasistatic.wheel_forces`,
 :func:`planmpc.quasistatic.friction_use`, :mod:`planmpc.actuation`) and asks
 every constraint (:mod:`.constraints`) for its usage, demand / limit. It does
@@ -40,6 +42,8 @@ MAX_SAMPLES = 1_000_000
 USAGE_CEILING = 1e6
 #: Samples are moved this far (m) into their segment to look up mu and the loads at segment ends.
 _INSIDE = 1e-9
+#: On steady segments, samples this far (m) before and after each piece boundary inside them.
+_SIDE = 1e-7
 
 
 @dataclass(frozen=True)
@@ -79,11 +83,16 @@ def dense_state(problem: Problem, trajectory: Trajectory, pieces: Pieces, dt: fl
     """Samples of ``trajectory`` with the models evaluated (see the module docstring)."""
     T = trajectory.duration_k
     dt = sample_step(trajectory, dt)
-    count = np.maximum(2, np.ceil(T / dt).astype(int) + 1)
+    # On a segment of constant speed (a = 0, no jerk; inside one section, so constant curvature too)
+    # every model is constant between piece boundaries: its ends and both sides of each piece
+    # boundary inside it are all the samples it needs, and the largest usage is the same.
+    steady = (trajectory.a0 == 0.0) & (trajectory.jerk == 0.0)
+    count = np.where(steady, 2, np.maximum(2, np.ceil(T / dt).astype(int) + 1))
     seg = np.repeat(np.arange(len(T)), count)
     start = np.repeat(np.cumsum(count) - count, count)
     frac = (np.arange(len(seg)) - start) / np.repeat(count - 1, count)
     tau = frac * T[seg]
+    seg, tau = _with_piece_sides(trajectory, pieces, steady, seg, tau)
     v0, a0, j, s0 = trajectory.v0[seg], trajectory.a0[seg], trajectory.jerk[seg], trajectory.s0[seg]
     s = s0 + tau * (v0 + tau * (a0 / 2 + tau * j / 6))
     v = np.maximum(v0 + tau * (a0 + tau * j / 2), 0.0)
@@ -121,6 +130,30 @@ def dense_state(problem: Problem, trajectory: Trajectory, pieces: Pieces, dt: fl
         torque_r=wheel_torque(robot, forces.fx_r, forces.omega_r, forces.omega_dot_r),
         torque_l=wheel_torque(robot, forces.fx_l, forces.omega_l, forces.omega_dot_l),
     )
+
+
+def _with_piece_sides(
+    trajectory: Trajectory, pieces: Pieces, steady: NDArray[np.bool_], seg: NDArray[np.intp], tau: FloatArray
+) -> tuple[NDArray[np.intp], FloatArray]:
+    """``(seg, tau)`` plus, on the steady segments that cross piece boundaries, a sample just before
+    and one just after each (:data:`_SIDE` m), ordered by segment and time."""
+    moving = np.flatnonzero(steady & (trajectory.v0 > 0.0))
+    s0, s1 = trajectory.s0[moving], trajectory.segment_end_s[moving]
+    first = np.searchsorted(pieces.start, s0, side="right")
+    last = np.searchsorted(pieces.start, s1, side="left")
+    n = np.maximum(last - first, 0)
+    if not n.any():
+        return seg, tau
+    owner = np.repeat(moving, n)
+    k = np.repeat(first, n) + np.arange(int(n.sum())) - np.repeat(np.cumsum(n) - n, n)
+    offset = pieces.start[k] - trajectory.s0[owner]
+    v = trajectory.v0[owner]
+    length = trajectory.segment_end_s[owner] - trajectory.s0[owner]
+    sides = np.concatenate([np.clip(offset - _SIDE, 0.0, length), np.clip(offset + _SIDE, 0.0, length)]) / np.concatenate([v, v])
+    seg = np.concatenate([seg, owner, owner])
+    tau = np.concatenate([tau, sides])
+    order = np.lexsort((tau, seg))
+    return seg[order], tau[order]
 
 
 def check_profile(
