@@ -46,3 +46,31 @@ def test_finishes_after_the_reference():
     ctrl.step(reading(TRAJ.duration + 0.5, 0.0, 0.0))
     assert ctrl.finished
     assert ctrl.ref_r[0] >= 0.0 and abs(ctrl.ref_r[-1]) < 1e-9  # starts from rest, ends at rest
+
+
+def test_model_schedule_follows_the_loads_on_board():
+    """fixed with model_schedule: the wheel model is the loaded robot's from the planned arrival at a load event."""
+    import pytest
+
+    from planmpc.control.wheel_model import WheelModel
+
+    problem = load_problem("payload")
+    traj = plan_heuristic(problem).trajectory
+    ctrl = build_controller("fixed", problem, traj, 0.01, traj.duration + 1, model_schedule=True)
+    events = ctrl._schedule
+    assert len(events) >= 2 and events[0][0] == 0
+    empty = WheelModel.nominal(problem.robot, problem.mass_properties_at(0.0), 0.01)
+    assert events[0][1] == pytest.approx(empty, rel=1e-12)
+    k, loaded = events[1]
+    s_k = float(traj.at_time(k * 0.01).s)
+    assert loaded == pytest.approx(WheelModel.nominal(problem.robot, problem.mass_properties_at(s_k), 0.01), rel=1e-12)
+    assert loaded.b1 < empty.b1  # heavier: less acceleration per volt
+    for step in range(k + 1):
+        ctrl.step(reading(step * 0.01, 0.0, 0.0))
+    assert all(w.model == loaded for w in ctrl.wheels)
+    plain = build_controller("fixed", problem, traj, 0.01, traj.duration + 1)
+    for step in range(k + 1):
+        plain.step(reading(step * 0.01, 0.0, 0.0))
+    assert all(w.model == empty for w in plain.wheels)
+    with pytest.raises(ValueError, match="fixed-gain"):
+        LowLevelController(problem.robot, traj, 0.01, traj.duration + 1, LowLevelDesign(model_schedule=True))

@@ -52,6 +52,11 @@ class LowLevelDesign:
     slip_compensation : wheel-speed references that include the slip the planned
         forces need (nominal robot, the floor's nominal mu), instead of the
         kinematic (no-slip) ones; see :mod:`.reference`
+    model_schedule : fixed gains only: the wheel model, and with it the gains and the
+        feedforward, follow the loads' schedule (the model of the robot with the loads on
+        board at the planned progress, ``WheelModel.nominal``) instead of staying the empty
+        robot's: gain scheduling on known loads, the reference an estimator of the mass
+        could at best reach
     """
 
     poles: PoleDesign = field(default_factory=PoleDesign)
@@ -59,6 +64,7 @@ class LowLevelDesign:
     feedforward: bool = True
     preview: float = 0.5
     slip_compensation: bool = True
+    model_schedule: bool = False
 
 
 class LowLevelController:
@@ -81,7 +87,8 @@ class LowLevelController:
     props_along
         The loads' schedule along the path (``Problem.mass_properties_along``) for the slip-compensated
         references, read at each reference sample's planned progress (the low level has no position
-        feedback: where the plan says the robot is); None: ``props`` throughout.
+        feedback: where the plan says the robot is), and for ``design.model_schedule`` at each control
+        period's planned progress; None: ``props`` throughout.
     mu
         Floor friction the slip compensation assumes.
     name
@@ -139,6 +146,22 @@ class LowLevelController:
             pid.angle_error = angle  # the centred window starts before t = 0: the wheels start that far behind
         self.telemetry = np.zeros(len(self.telemetry_names))
         self._k = 0
+        self._schedule = self._model_schedule(robot, trajectory, props_along) if design.model_schedule else []
+        self._next_model = 0
+
+    def _model_schedule(self, robot: Robot, trajectory: Trajectory, props_along: PropsAlong | None) -> list[tuple[int, WheelModel]]:
+        """(control step, wheel model) at each change of the loads on board along the plan."""
+        if self.design.adaptation is not None:
+            raise ValueError("model_schedule is for the fixed-gain PID (LowLevelDesign(adaptation=None))")
+        t = np.minimum(np.arange(self.steps + 2) * self.period, trajectory.duration)
+        if props_along is None:
+            return []
+        mass, (xg, yg, _), izz = props_along(trajectory.at_time(t).s)
+        changes = np.flatnonzero(np.diff(np.stack([mass, xg, yg, izz]), axis=1).any(axis=0)) + 1
+        return [
+            (int(k), WheelModel.of_body(robot, float(mass[k]), float(xg[k]), float(yg[k]), float(izz[k]), self.period))
+            for k in [0, *changes.tolist()]
+        ]
 
     @property
     def finished(self) -> bool:
@@ -149,6 +172,11 @@ class LowLevelController:
         """Voltages (V, right then left) for the next period from the encoder speeds of ``reading``."""
         k = min(max(int(round(reading.t / self.period)), 0), self.steps)
         self._k = k
+        while self._next_model < len(self._schedule) and self._schedule[self._next_model][0] <= k:
+            model = self._schedule[self._next_model][1]
+            for wheel in self.wheels:
+                wheel.set_model(model)
+            self._next_model += 1
         ref_r, ref_l = self.ref_r, self.ref_l
         right, left = self.wheels
         v_r = right.step(ref_r[k], ref_r[k + 1], reading.omega_r)

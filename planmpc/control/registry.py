@@ -35,7 +35,7 @@ def _low(problem: Problem, trajectory: Trajectory, period: float, horizon: float
 def _fixed(problem: Problem, trajectory: Trajectory, period: float, horizon: float, **options: object) -> Controller:
     from .low_level import LowLevelController, LowLevelDesign
 
-    design = LowLevelDesign(adaptation=None)
+    design = LowLevelDesign(adaptation=None, model_schedule=bool(options.get("model_schedule", False)))
     along = problem.mass_properties_along if problem.loads else None
     return LowLevelController(problem.robot, trajectory, period, horizon, design, mu=problem.surface.mu, name="fixed", props_along=along)
 
@@ -164,8 +164,9 @@ def build_controller(
     (False: no caution in the curves after a patch, :mod:`.curve_hazard`; ``combined`` and
     ``perfect-detection`` have it) and, for ``combined``, ``belief_settings``
     (:class:`~.friction_belief.BeliefSettings`) and ``slip_overrides`` (fields of
-    :class:`~.slip.SlipSettings` replaced in the problem's detector settings). The ablations of a
-    mechanism (the tests' and the tuning's) go through these options.
+    :class:`~.slip.SlipSettings` replaced in the problem's detector settings). ``fixed`` takes
+    ``model_schedule`` (True: its gains follow the loads on board, :class:`~.low_level.LowLevelDesign`).
+    The ablations of a mechanism (the tests' and the tuning's) go through these options.
 
     Raises
     ------

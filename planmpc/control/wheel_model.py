@@ -81,11 +81,15 @@ class WheelModel(NamedTuple):
         the wheel-space inertia matrix); damping ``K^2 / R + b`` (back-EMF and
         viscous friction); the Coulomb friction goes into d.
         """
+        return WheelModel.of_body(robot, props.mass, props.cog[0], props.cog[1], props.yaw_inertia, period)
+
+    @staticmethod
+    def of_body(robot: Robot, mass: float, xg: float, yg: float, yaw_inertia: float, period: float) -> "WheelModel":
+        """:meth:`nominal` from the body's mass (kg), CoG (m, body frame) and yaw inertia about the CoG (kg m^2)."""
         m = robot.motor
         k = m.emf_constant_wheel
         rw, track = robot.wheel_radius, robot.track
-        xg, yg = props.cog[0], props.cog[1]
-        j_eq = robot.wheel_inertia + props.mass * rw * rw / 4.0 + (props.yaw_inertia + props.mass * (xg * xg + yg * yg)) * rw * rw / track**2
+        j_eq = robot.wheel_inertia + mass * rw * rw / 4.0 + (yaw_inertia + mass * (xg * xg + yg * yg)) * rw * rw / track**2
         damping = k * k / m.resistance + m.viscous_friction
         pole = math.exp(-damping / j_eq * period)
         return WheelModel(a1=-pole, b1=(1.0 - pole) * (k / m.resistance) / damping, d=-(1.0 - pole) * m.coulomb_friction / damping)
