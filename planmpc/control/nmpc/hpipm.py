@@ -13,8 +13,10 @@ Measured on the NMPC's QP (20 stages, 7 states, 4 inputs, 6 nonlinear rows per
 stage; 325 QPs of the icy-arcs combined run, both routes on the same numbers):
 1.54 ms a solve (median) against 1.66 ms through CasADi; of it the scatter
 0.12 ms, ``set_all`` 0.04 ms, reading the solution 0.03 ms, and HPIPM's interior
-point itself 0.11-0.15 ms an iteration (9 iterations median): CasADi's BLASFEO is
-the generic C build, so HPIPM's own iterations are most of the time either way.
+point itself 0.11-0.15 ms an iteration (9 iterations median), most of the time either
+way. CasADi's BLASFEO is the generic C build, but a BLASFEO and HPIPM built for the
+CPU (AVX2/FMA kernels) solved the same QPs in about the same time (1.30-1.67 against
+1.59-1.70 ms a call): at these sizes the kernels are not the cost.
 
 The QP is the one of :mod:`.rti`, in the step ``d`` from the linearisation point:
 
