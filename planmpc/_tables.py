@@ -14,8 +14,9 @@ import math
 import os
 import stat
 import tomllib
+from collections.abc import Sequence
 from pathlib import Path
-from typing import Any, Sequence
+from typing import Any
 
 from .errors import InputError
 from .ranges import MAX_FILE_BYTES, Range, range_of
@@ -217,7 +218,7 @@ class TableReader:
         return self._get(name, default)
 
     # -- nested tables -----------------------------------------------------
-    def table(self, name: str, *, required: bool = False) -> "TableReader | None":
+    def table(self, name: str, *, required: bool = False) -> TableReader | None:
         """A sub-table, or None when absent and not required."""
         value = self._get(name, _MISSING if required else None)
         if value is None:
@@ -226,7 +227,7 @@ class TableReader:
             raise self.error(name, f"expected a table, got {_describe(value)}")
         return TableReader(value, self.file, self.key(name), self._schema)
 
-    def tables(self, name: str) -> list["TableReader"]:
+    def tables(self, name: str) -> list[TableReader]:
         """An array of tables (``[[name]]``); empty when absent."""
         value = self._get(name, [])
         if not isinstance(value, list) or not all(isinstance(v, dict) for v in value):

@@ -21,9 +21,10 @@ behind it may change (their numbers do not, here).
 from __future__ import annotations
 
 import math
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 from pathlib import Path
-from typing import TYPE_CHECKING, Any, Callable, Literal, Mapping, NamedTuple
+from typing import TYPE_CHECKING, Any, Literal, NamedTuple
 
 if TYPE_CHECKING:
     from .experiment import ExperimentResult
@@ -40,7 +41,7 @@ ControllerName = Literal["low", "fixed", "nmpc", "combined"]
 NmpcMode = Literal["rti", "converged", "opti"]
 
 
-def problem_from_dict(data: Mapping[str, Any], *, name: str = "custom", base_dir: str | Path = ".") -> "Problem":
+def problem_from_dict(data: Mapping[str, Any], *, name: str = "custom", base_dir: str | Path = ".") -> Problem:
     """A validated problem from a dict laid out like a problem file (docs/problem-format.md).
 
     Parameters
@@ -67,13 +68,13 @@ def problem_from_dict(data: Mapping[str, Any], *, name: str = "custom", base_dir
 
 
 def plan(
-    problem: "Problem",
+    problem: Problem,
     *,
     profile: Profile = "heuristic",
     jerk: float | None = None,
     grid: int | None = None,
     solver: Solver = "fast",
-) -> "VelocityPlan":
+) -> VelocityPlan:
     """The velocity profile of ``problem``.
 
     Parameters
@@ -114,7 +115,7 @@ def plan(
     raise ValueError(f"profile must be heuristic, ruckig or optimal, got {profile!r}")
 
 
-def compare(problem: "Problem", *, grid: int | None = None, solver: Solver = "fast", jerk: float | None = None) -> "Comparison":
+def compare(problem: Problem, *, grid: int | None = None, solver: Solver = "fast", jerk: float | None = None) -> Comparison:
     """The heuristic, ruckig and optimal profiles of ``problem``, each checked against every limit.
 
     Returns
@@ -130,7 +131,7 @@ def compare(problem: "Problem", *, grid: int | None = None, solver: Solver = "fa
     return compare_profiles(problem, grid, solver, jerk)
 
 
-def check(problem: "Problem", trajectory: "Trajectory") -> "ProfileCheck":
+def check(problem: Problem, trajectory: Trajectory) -> ProfileCheck:
     """Check any trajectory along ``problem.path`` against every limit (dense samples, the project's models).
 
     Returns
@@ -146,14 +147,14 @@ def check(problem: "Problem", trajectory: "Trajectory") -> "ProfileCheck":
 
 
 def simulate(
-    problem: "Problem",
+    problem: Problem,
     *,
     controller: ControllerName = "combined",
     seed: int = 0,
-    plan: "VelocityPlan | None" = None,
+    plan: VelocityPlan | None = None,
     nmpc_mode: NmpcMode = "rti",
     progress: Callable[[float, float], None] | None = None,
-) -> "SimResult":
+) -> SimResult:
     """One closed-loop run on planmpc's plant, as ``planmpc simulate`` (same default controller: ``combined``).
 
     Parameters
@@ -188,14 +189,14 @@ def simulate(
     return _simulate(problem, controller, seed, plan, progress=progress, controller_options={"nmpc_mode": nmpc_mode})
 
 
-def run_experiment(problem: "Problem", *, seed: int = 0, progress: Callable[[str], None] | None = None) -> "ExperimentResult":
+def run_experiment(problem: Problem, *, seed: int = 0, progress: Callable[[str], None] | None = None) -> ExperimentResult:
     """``low``, ``nmpc`` and ``combined`` on ``problem`` (the paper's experiment); write it with :func:`write_experiment`."""
     from .experiment import run_experiment as _run
 
     return _run(problem, seed=seed, progress=progress)
 
 
-def write_experiment(result: "ExperimentResult", out: str | Path) -> list[Path]:
+def write_experiment(result: ExperimentResult, out: str | Path) -> list[Path]:
     """Write the experiment's figures, ``metrics.md``, ``metrics.json`` and ``report.md`` into ``out``.
 
     ``out`` is created if needed; it is replaced whole once everything is written.
@@ -301,10 +302,10 @@ class RobotController:
 
     def __init__(
         self,
-        problem: "Problem",
+        problem: Problem,
         *,
         controller: ControllerName = "combined",
-        plan: "VelocityPlan | None" = None,
+        plan: VelocityPlan | None = None,
         period: float | None = None,
         horizon: float | None = None,
         nmpc_mode: NmpcMode = "rti",
@@ -319,7 +320,7 @@ class RobotController:
             raise NoPlan(f"{reference.status.value}: {reference.message}")
         self.problem = problem
         self.name: str = controller
-        self.trajectory: "Trajectory" = reference.trajectory
+        self.trajectory: Trajectory = reference.trajectory
         self.period: float = problem.sim.control_period if period is None else float(period)
         if not (math.isfinite(self.period) and self.period > 0):
             raise ValueError(f"period must be a positive number of seconds, got {period!r}")

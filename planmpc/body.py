@@ -14,9 +14,9 @@ paper's L_R.
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Sequence
 
 import numpy as np
 from numpy.typing import NDArray
@@ -62,7 +62,7 @@ class MassProperties:
         return np.array(self.inertia)
 
     @staticmethod
-    def from_arrays(mass: float, cog: FloatArray, inertia: FloatArray) -> "MassProperties":
+    def from_arrays(mass: float, cog: FloatArray, inertia: FloatArray) -> MassProperties:
         """Build from numpy arrays (the tensor is symmetrised)."""
         sym = 0.5 * (inertia + inertia.T)
         return MassProperties(
@@ -71,7 +71,7 @@ class MassProperties:
             tuple(tuple(float(v) for v in row) for row in sym),  # type: ignore[arg-type]
         )
 
-    def combine(self, others: Sequence["MassProperties"]) -> "MassProperties":
+    def combine(self, others: Sequence[MassProperties]) -> MassProperties:
         """Mass properties of this body rigidly joined with ``others`` (parallel-axis theorem)."""
         parts = [self, *others]
         mass = sum(p.mass for p in parts)

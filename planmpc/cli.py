@@ -24,7 +24,8 @@ import re
 import sys
 import traceback
 import warnings
-from typing import Any, Callable, NoReturn, Sequence
+from collections.abc import Callable, Sequence
+from typing import Any, NoReturn
 
 from . import progress
 from .commands import Infeasible

@@ -34,7 +34,7 @@ class InputError(ValueError):
         parts = [p for p in (self.file, self.key) if p]
         return ": ".join([*parts, self.message]).replace("\n", " ")
 
-    def located(self, file: str | Path | None = None, key_prefix: str | None = None) -> "InputError":
+    def located(self, file: str | Path | None = None, key_prefix: str | None = None) -> InputError:
         """Return a copy with the file set (if unset) and the key prefixed."""
         key = self.key
         if key_prefix:

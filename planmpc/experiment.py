@@ -15,12 +15,12 @@ the JSON-ready table; the figures and the report are written by
 
 from __future__ import annotations
 
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
-from typing import Any, Callable, Sequence
-
+from typing import Any
 
 from .problem import Problem
-from .sim.patch_estimates import MU_SETTLE, MU_TOLERANCE, PatchEstimate, patch_estimates
+from .sim.patch_estimates import MU_SETTLE, MU_TOLERANCE, PatchEstimate, patch_estimates  # noqa: F401 (re-exported)
 from .sim.result import SimResult
 from .sim.simulator import simulate
 

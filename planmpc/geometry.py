@@ -16,8 +16,9 @@ Signed lateral offsets are positive to the left of the path direction.
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass, field
-from typing import Literal, Sequence, Union
+from typing import Literal
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -111,7 +112,7 @@ class Arc:
         )
 
 
-Section = Union[Line, Arc]
+Section = Line | Arc
 
 
 @dataclass(frozen=True)
@@ -137,7 +138,7 @@ class ArcSpec:
     kind: Literal["arc"] = field(default="arc", init=False)
 
 
-SectionSpec = Union[LineSpec, ArcSpec]
+SectionSpec = LineSpec | ArcSpec
 
 
 @dataclass(frozen=True)
@@ -409,7 +410,7 @@ class Path:
         lateral = np.where(cross >= 0.0, d_b, -d_b)
         return self._s0[best] + u_b, lateral, d_b, best
 
-    def tail(self, s: float) -> "PathTail":
+    def tail(self, s: float) -> PathTail:
         """The path from arc length ``s`` (m) on: the section holding s cut there, then the rest.
 
         Within :data:`POSITION_TOL` of a junction the tail starts with the next
@@ -434,7 +435,7 @@ class Path:
         """Arc lengths at most ``spacing`` (m) apart, including every section boundary."""
         if not spacing > 0:
             raise ValueError(f"spacing must be positive, got {spacing!r}")
-        parts = [np.linspace(a, a + l, max(1, int(math.ceil(l / spacing))) + 1)[:-1] for a, l in zip(self._s0, self._len)]
+        parts = [np.linspace(a, a + n, max(1, int(math.ceil(n / spacing))) + 1)[:-1] for a, n in zip(self._s0, self._len)]
         return np.concatenate([*parts, [self.length]])
 
 

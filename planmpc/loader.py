@@ -14,6 +14,10 @@ from pathlib import Path as FilePath
 from typing import Any
 
 from ._tables import TableReader, check_number, check_vector, read_toml_file
+from .body import Load, load_body
+from .errors import InputError
+from .geometry import ArcSpec, LineSpec, Path, SectionSpec, build_path, fillet_waypoints
+from .problem import Limits, PathSpec, Problem
 from .ranges import (
     MAX_LOADS,
     MAX_PATCHES,
@@ -23,10 +27,6 @@ from .ranges import (
     MIN_SECTION_LENGTH,
     range_of,
 )
-from .body import Load, load_body
-from .errors import InputError
-from .geometry import ArcSpec, LineSpec, Path, SectionSpec, build_path, fillet_waypoints
-from .problem import Limits, PathSpec, Problem
 from .robot import PRESETS, Motor, Robot, Tyre
 from .sim.config import LOAD_PICKUPS, SensorSettings, SimSettings
 from .surface import Patch, Surface

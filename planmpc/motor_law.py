@@ -25,7 +25,8 @@ the array library's ``tanh``, ``fmin`` and ``fmax`` (numpy's by default;
 
 from __future__ import annotations
 
-from typing import Any, Callable
+from collections.abc import Callable
+from typing import Any
 
 import numpy as np
 

@@ -153,7 +153,7 @@ class Robot:
         lf: float = 0.3,
         cg_height: float = 0.2,
         **kwargs: object,
-    ) -> "Robot":
+    ) -> Robot:
         """A robot from lumped parameters (the paper's values by default).
 
         Roll and pitch inertias are not given by lumped parameters and are not
@@ -168,7 +168,7 @@ class Robot:
         return Robot(mass_properties=props, wheelbase=lr + lf, **kwargs)  # type: ignore[arg-type]
 
     @staticmethod
-    def from_body(body: Body, **kwargs: object) -> "Robot":
+    def from_body(body: Body, **kwargs: object) -> Robot:
         """A robot whose mass, CoG and inertia come from a particle body."""
         return Robot(mass_properties=body.mass_properties(), wheelbase=body.wheelbase, body=body, **kwargs)  # type: ignore[arg-type]
 

@@ -47,7 +47,7 @@ class Surface:
         """Friction at world points (m, shape (P, 2)) via their projection onto ``path``."""
         return self.mu_at_s(path.project(points, s_range).s)
 
-    def scaled(self, factor: float) -> "Surface":
+    def scaled(self, factor: float) -> Surface:
         """The same floor with every mu multiplied by ``factor`` (e.g. a controller's friction margin)."""
         return Surface(self.mu * factor, tuple(Patch(p.s_start, p.s_end, p.mu * factor) for p in self.patches))
 

@@ -26,7 +26,8 @@ take the array library's operations (numpy's by default; ``casadi.sqrt`` and
 
 from __future__ import annotations
 
-from typing import Any, Callable
+from collections.abc import Callable
+from typing import Any
 
 import numpy as np
 

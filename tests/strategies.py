@@ -3,10 +3,9 @@
 from __future__ import annotations
 
 import math
+from typing import TYPE_CHECKING
 
 from hypothesis import strategies as st
-
-from typing import TYPE_CHECKING
 
 from planmpc.geometry import ArcSpec, LineSpec, Path, SectionSpec, build_path
 
@@ -37,7 +36,7 @@ def paths(draw: st.DrawFn, min_radius: float = 0.3, max_sections: int = 8) -> Pa
 
 
 @st.composite
-def problems(draw: st.DrawFn, max_sections: int = 8, feasible_ends: bool = True) -> "Problem":
+def problems(draw: st.DrawFn, max_sections: int = 8, feasible_ends: bool = True) -> Problem:
     """A random line-arc problem with random section caps and end speeds (default robot and limits).
 
     With ``feasible_ends`` the end speeds are drawn below the first / last

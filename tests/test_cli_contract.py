@@ -186,7 +186,7 @@ def test_every_section_of_the_doc_has_cases_and_every_command_is_documented():
     commands = set(build_parser()._subparsers._group_actions[0].choices)  # type: ignore[union-attr]
     table = text.split("## Commands", 1)[1].split("\n## ", 1)[0]
     for command in commands:
-        assert f"`planmpc {command}" in table or f"planmpc demo" in table and command == "demo", command
+        assert f"`planmpc {command}" in table or "planmpc demo" in table and command == "demo", command
 
 
 def test_no_doc_points_outside_the_repository():

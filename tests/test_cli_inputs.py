@@ -14,7 +14,6 @@ from pathlib import Path
 import pytest
 
 from planmpc.cli import main
-from planmpc.loader import PROBLEMS_DIR
 
 #: The commands every problem-file case runs through.
 PROBLEM_COMMANDS = (
@@ -150,7 +149,7 @@ def test_numpy_warnings_never_reach_stderr_unless_debug(tmp_path, capsys, monkey
 
     def noisy(name):
         np.divide(np.zeros(1), np.zeros(1))  # "invalid value encountered in divide"
-        warnings.warn("invalid value encountered in scalar divide", RuntimeWarning)
+        warnings.warn("invalid value encountered in scalar divide", RuntimeWarning, stacklevel=2)
         return real(name)
 
     monkeypatch.setattr(loader, "load_problem", noisy)

@@ -9,8 +9,8 @@ import sys
 
 import pytest
 
-from planmpc.loader import load_problem
 from planmpc.cli import main
+from planmpc.loader import load_problem
 
 METHOD_KEYS = {"total_time", "solve_ms", "friction_use_max", "violations"}
 

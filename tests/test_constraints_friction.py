@@ -14,9 +14,8 @@ from planmpc.loader import load_problem
 from planmpc.planning.constraints import FrictionCircles
 from planmpc.planning.constraints.base import linear_rows_interval
 from planmpc.planning.constraints.friction import _ROWS, CORNER_MARGIN, _margin, line_upper_end
-from planmpc.quasistatic import GRAVITY
 from planmpc.planning.pieces import build_pieces
-from planmpc.quasistatic import friction_use, wheel_forces
+from planmpc.quasistatic import GRAVITY, friction_use, wheel_forces
 from planmpc.surface import Surface
 
 from .problems import S_CURVE_ICE

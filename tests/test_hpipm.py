@@ -7,8 +7,7 @@ import dataclasses
 import numpy as np
 import pytest
 
-from planmpc.control.nmpc import NmpcSettings, Ocp
-from planmpc.control.nmpc import rti
+from planmpc.control.nmpc import NmpcSettings, Ocp, rti
 from planmpc.control.nmpc.hpipm import HpipmOcpQp, HpipmUnavailable
 from planmpc.loader import PROBLEMS_DIR, load_problem, parse_problem
 

@@ -13,7 +13,7 @@ if the shipped controller loses what the mechanism gives.
 from __future__ import annotations
 
 import dataclasses
-from functools import lru_cache
+from functools import cache
 
 import pytest
 
@@ -50,7 +50,7 @@ REMOVALS = {
 }
 
 
-@lru_cache(maxsize=None)
+@cache
 def case(name: str) -> Problem:
     """A bundled problem, or a generated scenario ``<family>-<index>``."""
     if name in ("paper-course", "icy-arcs"):
@@ -59,7 +59,7 @@ def case(name: str) -> Problem:
     return load_family(family).scenario(int(index)).problem
 
 
-@lru_cache(maxsize=None)
+@cache
 def run(name: str, removal: str | None = None) -> SimResult:
     options = dict(REMOVALS[removal][1]) if removal else {}
     return simulate(case(name), "combined", seed=0, controller_options=options)

@@ -18,7 +18,6 @@ from planmpc.robot import Motor
 from planmpc.surface import Patch, Surface
 
 from .problems import S_CURVE_ICE
-
 from .strategies import problems
 
 BUNDLED = sorted(bundled_problems())

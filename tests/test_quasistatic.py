@@ -7,8 +7,8 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from planmpc.body import Load, loaded_mass_properties
 from planmpc import quasistatic
+from planmpc.body import Load, loaded_mass_properties
 from planmpc.quasistatic import GRAVITY, WheelForces, friction_use, wheel_forces
 from planmpc.robot import paper_robot
 

@@ -14,7 +14,13 @@ import pytest
 from planmpc.loader import load_problem, read_toml, resolve_problem
 from planmpc.planning.heuristic import plan_heuristic
 from planmpc.scenarios import (
-    bundled_families, emit, fingerprint, load_family, parse_family, scenario_from_problem, write_scenario,
+    bundled_families,
+    emit,
+    fingerprint,
+    load_family,
+    parse_family,
+    scenario_from_problem,
+    write_scenario,
 )
 from planmpc.scenarios.family import PatchSpec
 

@@ -9,7 +9,6 @@ import pytest
 
 from planmpc.control.estimator import BodyEstimate, BodyEstimator
 from planmpc.control.slip import SlipDetector, SlipSettings
-from planmpc.quasistatic import GRAVITY
 from planmpc.robot import paper_robot
 
 from .test_estimator import drive

@@ -9,8 +9,6 @@ import threading
 import time
 from pathlib import Path
 
-import pytest
-
 from planmpc.sweep.engine import ProcessEngine
 from planmpc.sweep.runner import SweepRequest, run_sweep
 from planmpc.sweep.store import RESULTS

@@ -32,9 +32,9 @@ def run(quick: bool) -> list[BenchResult]:
         results.append(
             compare(
                 f"heuristic two passes, {n} sections",
-                lambda: two_pass(b, bounds.v_cap, bounds.a_limit, 0.0, 0.0),
+                lambda b=b, bounds=bounds: two_pass(b, bounds.v_cap, bounds.a_limit, 0.0, 0.0),
                 f"ruckig per section, {n} sections",
-                lambda: ruckig_section_durations(lengths, v[:-1], v[1:], bounds.v_cap, bounds.a_limit),
+                lambda lengths=lengths, v=v, bounds=bounds: ruckig_section_durations(lengths, v[:-1], v[1:], bounds.v_cap, bounds.a_limit),
                 runs=runs,
                 batch=max(1, 200 // n),
                 note="junction speeds and regions only",
@@ -45,7 +45,7 @@ def run(quick: bool) -> list[BenchResult]:
                 f"heuristic plan_heuristic, {n} sections",
                 lambda p=problem: plan_heuristic(p),
                 f"ruckig per section, {n} sections",
-                lambda: ruckig_section_durations(lengths, v[:-1], v[1:], bounds.v_cap, bounds.a_limit),
+                lambda lengths=lengths, v=v, bounds=bounds: ruckig_section_durations(lengths, v[:-1], v[1:], bounds.v_cap, bounds.a_limit),
                 runs=runs,
                 batch=max(1, 200 // n),
                 note="with the trajectory and the section table",

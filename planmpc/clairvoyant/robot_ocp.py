@@ -82,7 +82,7 @@ from ..actuation import motor_current, motor_voltage, wheel_torque
 from ..problem import Limits
 from ..quasistatic import GRAVITY, body_contact_forces
 from ..robot import Robot
-from .nlp import ProgramCache, rk4, ipopt_solver, solve
+from .nlp import ProgramCache, ipopt_solver, rk4, solve
 from .window import BoundOptions, EntryState, Window
 
 #: States (e, chi, u, w, r); controls (du, dw, dr, beta, zeta_0, zeta_1): beta the right wheel's share of the

@@ -25,11 +25,9 @@ def cmd_problems(args: argparse.Namespace) -> int:
 
 def cmd_check(args: argparse.Namespace) -> int:
     from ..loader import load_problem
-    from ..report.summary import format_problem_summary, problem_summary
-
     from ..planning import plan_heuristic
     from ..planning.violations import check_profile
-    from ..report.summary import friction_warning
+    from ..report.summary import format_problem_summary, friction_warning, problem_summary
 
     plot = plot_target(args)
     problem = load_problem(args.problem)

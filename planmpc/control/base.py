@@ -32,7 +32,7 @@ class Controller(Protocol):
     telemetry: FloatArray
     telemetry_names: tuple[str, ...]
 
-    def step(self, reading: "SensorReadingLike") -> tuple[float, float]:
+    def step(self, reading: SensorReadingLike) -> tuple[float, float]:
         """Voltages (V, right then left) for the next control period."""
         ...
 
@@ -88,7 +88,7 @@ class DriverLimits:
     current_max: float
 
     @staticmethod
-    def of(robot: Robot) -> "DriverLimits":
+    def of(robot: Robot) -> DriverLimits:
         """The nominal driver of ``robot``."""
         m = robot.motor
         return DriverLimits(m.voltage_max, m.emf_constant_wheel, m.resistance, m.current_max)

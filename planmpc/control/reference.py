@@ -32,7 +32,7 @@ Encoder averaging and preview: :func:`wheel_references` (see
 from __future__ import annotations
 
 import math
-from typing import Callable
+from collections.abc import Callable
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray

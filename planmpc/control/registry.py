@@ -8,7 +8,8 @@ New controllers (the NMPC and the combined supervisor) register here.
 from __future__ import annotations
 
 import dataclasses
-from typing import TYPE_CHECKING, Callable, Literal
+from collections.abc import Callable
+from typing import TYPE_CHECKING, Literal
 
 from ..surface import Surface
 
@@ -77,7 +78,7 @@ def _margin(surface: Surface) -> Surface:
 BeliefKind = Literal["learned", "nominal", "touch", "clairvoyant"]
 
 
-def _hazard(kind: BeliefKind, option: object) -> "HazardSettings | None":
+def _hazard(kind: BeliefKind, option: object) -> HazardSettings | None:
     """The curve hazard of a controller: the learning ones have it unless ``option`` is False (or its settings)."""
     from .curve_hazard import HazardSettings
 
@@ -92,10 +93,8 @@ def _high(kind: BeliefKind, name: str) -> Builder:
     def build(problem: Problem, trajectory: Trajectory, period: float, horizon: float, **options: object) -> Controller:
         from . import friction_belief as fb
         from .high_level import HighLevelController
-        from .nmpc.settings import SolveMode
+        from .nmpc.settings import NmpcSettings, SolveMode
         from .slip import SlipDetector, SlipSettings
-
-        from .nmpc.settings import NmpcSettings
 
         mode = SolveMode(options.get("nmpc_mode", SolveMode.RTI))
         settings = options.get("nmpc_settings") or NmpcSettings()

@@ -31,7 +31,7 @@ arithmetic is plain Python (numpy's per-call overhead dominates at n <= 4).
 from __future__ import annotations
 
 import math
-from typing import Callable, Sequence
+from collections.abc import Callable, Sequence
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray

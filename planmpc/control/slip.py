@@ -110,7 +110,7 @@ class SlipSettings:
     @staticmethod
     def for_sensors(
         counts_per_rev: int, period: float, wheel_radius: float, accel_noise: float, gyro_noise: float, **kwargs: float
-    ) -> "SlipSettings":
+    ) -> SlipSettings:
         """Settings for these sensors: one encoder count per control period at the rim, the IMU's noise."""
         return SlipSettings(  # type: ignore[arg-type]
             encoder_resolution=2 * math.pi * wheel_radius / (counts_per_rev * period),
@@ -121,7 +121,7 @@ class SlipSettings:
         )
 
     @staticmethod
-    def for_problem(problem: "Problem", period: float) -> "SlipSettings":
+    def for_problem(problem: Problem, period: float) -> SlipSettings:
         """Settings for a problem's sensors and tyres."""
         sensors, robot = problem.sensors, problem.robot
         return SlipSettings.for_sensors(

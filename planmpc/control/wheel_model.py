@@ -71,7 +71,7 @@ class WheelModel(NamedTuple):
         return -1.0 / math.log(-self.a1) if 0.0 < -self.a1 < 1.0 else math.inf
 
     @staticmethod
-    def nominal(robot: Robot, props: MassProperties, period: float) -> "WheelModel":
+    def nominal(robot: Robot, props: MassProperties, period: float) -> WheelModel:
         """The model of the nominal robot from its physics, sampled every ``period`` s.
 
         Assumptions: no slip, the other wheel moving alike (the small coupling
@@ -84,7 +84,7 @@ class WheelModel(NamedTuple):
         return WheelModel.of_body(robot, props.mass, props.cog[0], props.cog[1], props.yaw_inertia, period)
 
     @staticmethod
-    def of_body(robot: Robot, mass: float, xg: float, yg: float, yaw_inertia: float, period: float) -> "WheelModel":
+    def of_body(robot: Robot, mass: float, xg: float, yg: float, yaw_inertia: float, period: float) -> WheelModel:
         """:meth:`nominal` from the body's mass (kg), CoG (m, body frame) and yaw inertia about the CoG (kg m^2)."""
         m = robot.motor
         k = m.emf_constant_wheel

@@ -23,7 +23,7 @@ the tolerance stated in tests/test_integrator.py.
 from __future__ import annotations
 
 import math
-from functools import lru_cache
+from functools import cache
 from typing import Any
 
 import casadi as ca
@@ -67,7 +67,7 @@ def rk4_step() -> Any:
     return ca.Function("plant_rk4", [x, u, p, h], [x + h / 6.0 * (k1 + 2.0 * k2 + 2.0 * k3 + k4)])
 
 
-@lru_cache(maxsize=None)
+@cache
 def period_function(substeps: int) -> Any:
     """``casadi.Function('plant_period_<n>', [x, u, p, dt], [x_next, y])``.
 

@@ -17,7 +17,7 @@ robot (matched velocity), and only the mass properties change.
 
 from __future__ import annotations
 
-from typing import Sequence
+from collections.abc import Sequence
 
 from ..body import Load, MassProperties
 

@@ -48,7 +48,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 from enum import IntEnum
-from functools import lru_cache
+from functools import cache
 from typing import Any
 
 import casadi as ca
@@ -288,7 +288,7 @@ def build_plant_model(sym: Any = ca.SX) -> PlantModel:
     return PlantModel(x=x, u=u, p=p, xdot=xdot, y=y, f=f, h=hfun)
 
 
-@lru_cache(maxsize=None)
+@cache
 def plant_model() -> PlantModel:
     """The SX plant model, built once per process."""
     return build_plant_model(ca.SX)

@@ -72,7 +72,7 @@ class PlantParams:
     speed_floor: float
 
     @staticmethod
-    def from_robot(robot: Robot, props: MassProperties | None = None, mu: float = 0.8) -> "PlantParams":
+    def from_robot(robot: Robot, props: MassProperties | None = None, mu: float = 0.8) -> PlantParams:
         """Parameters of ``robot`` carrying ``props`` (default: empty) on a floor of friction ``mu``."""
         props = props or robot.mass_properties
         m, t = robot.motor, robot.tyre
@@ -101,13 +101,13 @@ class PlantParams:
             speed_floor=t.speed_floor,
         )
 
-    def with_mass_properties(self, props: MassProperties) -> "PlantParams":
+    def with_mass_properties(self, props: MassProperties) -> PlantParams:
         """A copy with the mass, CoG and yaw inertia of ``props``."""
         return replace(
             self, mass=props.mass, cog_x=props.cog[0], cog_y=props.cog[1], cog_z=props.cog[2], yaw_inertia=props.yaw_inertia
         )
 
-    def with_mu(self, mu_r: float, mu_l: float | None = None) -> "PlantParams":
+    def with_mu(self, mu_r: float, mu_l: float | None = None) -> PlantParams:
         """A copy with friction ``mu_r`` under the right wheel and ``mu_l`` (default: the same) under the left."""
         return replace(self, mu_r=mu_r, mu_l=mu_r if mu_l is None else mu_l)
 

@@ -39,7 +39,7 @@ def rest_state(x: float, y: float, heading: float) -> FloatArray:
     return state
 
 
-def rolling_state(x: float, y: float, heading: float, speed: float, yaw_rate: float, robot: "Robot") -> FloatArray:
+def rolling_state(x: float, y: float, heading: float, speed: float, yaw_rate: float, robot: Robot) -> FloatArray:
     """State (NX,) of the robot rolling at ``speed`` (m/s) and ``yaw_rate`` (rad/s) through pose (x, y, heading).
 
     The wheels turn at the rolling speeds, the slips are zero (no force yet:

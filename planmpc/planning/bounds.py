@@ -8,8 +8,8 @@ only for an arc of radius R: |v kappa| <= omega_max); its acceleration bound is
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import Sequence
 
 import numpy as np
 from numpy.typing import NDArray

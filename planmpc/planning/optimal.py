@@ -25,11 +25,13 @@ from __future__ import annotations
 
 import time
 from dataclasses import dataclass
+
 import numpy as np
 from numpy.typing import NDArray
 
 from ..problem import Problem
 from .constraints import AccelBox, Constraint, SpeedCap, build_constraints
+
 # The grid sizes and solver names live in .grid (the command line names them without importing the
 # solvers); they stay importable from here.
 from .grid import DEFAULT_GRID, INTERVALS_PER_PIECE, OPTIMAL_SOLVERS, Grid, OptimalSolver, auto_grid, build_grid  # noqa: F401
@@ -60,7 +62,7 @@ class OptimalSetup:
     constraints: tuple[Constraint, ...]
 
     @staticmethod
-    def build(problem: Problem, n: int | None = None) -> "OptimalSetup":
+    def build(problem: Problem, n: int | None = None) -> OptimalSetup:
         """Pieces, constraints and a grid of ``n`` intervals for ``problem`` (None: :func:`auto_grid`)."""
         pieces = build_pieces(problem)
         n = auto_grid(len(pieces)) if n is None else n

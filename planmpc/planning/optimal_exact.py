@@ -25,13 +25,14 @@ built once per N and cached (building takes seconds at N = 2000).
 from __future__ import annotations
 
 import time
+from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import Any, Sequence
+from typing import Any
 
 import numpy as np
 
-from .constraints import AccelBox, Constraint, NlpPoints, PointConstraint
 from ..quasistatic import GRAVITY
+from .constraints import AccelBox, Constraint, NlpPoints, PointConstraint
 from .constraints.base import SQRT_EPS
 from .grid import Grid
 from .reachability import GridProfile, rate_limited

@@ -35,8 +35,8 @@ here:
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Callable
 
 import numpy as np
 from numpy.typing import NDArray
@@ -64,11 +64,11 @@ class Affine:
     cb: FloatArray
     cv: FloatArray
 
-    def take(self, idx: IntArray) -> "Affine":
+    def take(self, idx: IntArray) -> Affine:
         """The coefficients gathered at piece indices ``idx`` (any shape)."""
         return Affine(self.c0[idx], self.ca[idx], self.cb[idx], self.cv[idx])
 
-    def scaled(self, factor: FloatArray | float) -> "Affine":
+    def scaled(self, factor: FloatArray | float) -> Affine:
         """All coefficients times ``factor``."""
         return Affine(self.c0 * factor, self.ca * factor, self.cb * factor, self.cv * factor)
 
@@ -190,7 +190,7 @@ def build_pieces(problem: Problem) -> Pieces:
 
         samples = {va: quantities(*va) for va in ((1.0, 0.0), (2.0, 0.0), (3.0, 0.0), (1.0, 1.0), (0.0, 0.0), (0.0, 1.0))}
         for name in coeffs:
-            fitted = _fit(lambda v, a, name=name: samples[(v, a)][name], with_sqrt=name not in FORCE_NAMES)
+            fitted = _fit(lambda v, a, name=name, samples=samples: samples[(v, a)][name], with_sqrt=name not in FORCE_NAMES)
             for slot, value in zip(coeffs[name], (fitted.c0, fitted.ca, fitted.cb, fitted.cv)):
                 slot[sel] = value
         for name in FORCE_NAMES:

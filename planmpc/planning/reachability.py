@@ -39,8 +39,8 @@ acceleration boxes and below the caps (the screening of the exact program).
 
 from __future__ import annotations
 
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
-from typing import Callable, Sequence
 
 import numpy as np
 from numpy.typing import NDArray
@@ -511,7 +511,7 @@ def solve_fast(grid: Grid, constraints: Sequence[Constraint], b_start: float, b_
     return GridProfile(PlanStatus.OK, "", y, node_cap, iterations)
 
 
-def interval_excess(model: IntervalModel, b: FloatArray, evaluator: "_Evaluator | None" = None) -> float:
+def interval_excess(model: IntervalModel, b: FloatArray, evaluator: _Evaluator | None = None) -> float:
     """Largest amount (m/s^2) by which an interval's acceleration leaves A(b) at its two end nodes.
 
     With an ``evaluator`` only its side is checked, reusing its cached

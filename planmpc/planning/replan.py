@@ -8,7 +8,7 @@ controller keeps one arc-length coordinate throughout.
 
 from __future__ import annotations
 
-from typing import Callable
+from collections.abc import Callable
 
 import numpy as np
 

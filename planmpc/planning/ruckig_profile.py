@@ -44,7 +44,8 @@ _REACH_MARGIN = 1e-9
 
 
 def _solver() -> tuple[object, object, object]:
-    from ruckig import InputParameter, Ruckig, Trajectory as RuckigTrajectory
+    from ruckig import InputParameter, Ruckig
+    from ruckig import Trajectory as RuckigTrajectory
 
     return Ruckig(1), InputParameter(1), RuckigTrajectory(1)
 

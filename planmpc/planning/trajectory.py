@@ -126,7 +126,7 @@ class Trajectory:
     @staticmethod
     def from_constant_acceleration(
         path: Path, track: float, wheel_radius: float, s0: ArrayLike, v0: ArrayLike, v1: ArrayLike, durations: ArrayLike
-    ) -> "Trajectory":
+    ) -> Trajectory:
         """Segments of constant acceleration from (s0, v0) to speed v1 in the given durations (s)."""
         s0 = np.asarray(s0, dtype=float)
         v0 = np.asarray(v0, dtype=float)

@@ -8,8 +8,8 @@ from pathlib import Path as FilePath
 import numpy as np
 
 from ..experiment import CONTROLLERS, MU_TOLERANCE, ExperimentResult, experiment_metrics, metrics_table, patch_table
-from ..sim.result import SimResult
 from ..problem import Problem
+from ..sim.result import SimResult
 from . import style
 from .path_figure import draw_path
 from .plan_figure import draw_patches_s
@@ -103,7 +103,7 @@ def plot_wheel_speeds(result: ExperimentResult, file: FilePath, section: int | N
             lo, hi = ax.get_ylim()
             ax.fill_between(t, lo, hi, where=slip, color="magenta", alpha=0.12, lw=0, label="a wheel slips")
             ax.set_ylim(lo, hi)
-    handles, labels = {}, {}
+    handles: dict = {}
     for ax, _, _ in slips:
         for h, lab in zip(*ax.get_legend_handles_labels()):
             handles.setdefault(lab, h)

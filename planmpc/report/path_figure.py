@@ -17,7 +17,7 @@ def draw_path(ax: Any, problem: Problem, *, label_sections: bool = True, patch_w
     s = path.sample(0.02)
     pts = path.at(s)
     shades = style.patch_colors([q.mu for q in problem.surface.patches], problem.surface.mu)
-    for k, patch in enumerate(problem.surface.patches):
+    for patch in problem.surface.patches:
         ss = np.linspace(patch.s_start, patch.s_end, max(2, int((patch.s_end - patch.s_start) / 0.02)))
         pp = path.at(ss)
         nx, ny = -np.sin(pp.heading), np.cos(pp.heading)

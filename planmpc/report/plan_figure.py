@@ -2,8 +2,9 @@
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from pathlib import Path as FilePath
-from typing import TYPE_CHECKING, Any, Sequence
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -34,7 +35,7 @@ def draw_patches_s(ax: Any, problem: Problem, alpha: float = 0.3) -> None:
         ax.axvspan(q.s_start, q.s_end, color=shades[q.mu], alpha=alpha, lw=0, label=f"patch mu = {q.mu:g}")
 
 
-def draw_friction_use(ax: Any, problem: Problem, check: "ProfileCheck", color: str, label: str) -> None:
+def draw_friction_use(ax: Any, problem: Problem, check: ProfileCheck, color: str, label: str) -> None:
     """Friction use along s with the slip line at 1 and each patch shaded and labelled with its mu."""
     draw_patches_s(ax, problem, alpha=0.35)
     use = np.minimum(check.friction_use, 10.0)
@@ -55,7 +56,7 @@ def plot_plan(
     plan: VelocityPlan,
     file: str | FilePath,
     others: Sequence[VelocityPlan] = (),
-    check: "ProfileCheck | None" = None,
+    check: ProfileCheck | None = None,
 ) -> FilePath:
     """Write the plan figure: v(s), the friction use along s, v(t) and the path coloured by speed.
 

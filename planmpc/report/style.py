@@ -10,7 +10,6 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 
-
 RC = {
     "figure.dpi": 110,
     "savefig.dpi": 130,

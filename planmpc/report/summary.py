@@ -21,7 +21,7 @@ if TYPE_CHECKING:
 SLIP_THRESHOLD = 1.0 + 1e-6
 
 
-def friction_fields(check: "ProfileCheck | None", prefix: str = "") -> dict[str, Any]:
+def friction_fields(check: ProfileCheck | None, prefix: str = "") -> dict[str, Any]:
     """``friction_use_max`` (-) and ``friction_use_max_at_s`` (m) of a checked profile (None: no profile)."""
     if check is None:
         return {f"{prefix}friction_use_max": None, f"{prefix}friction_use_max_at_s": None}
@@ -48,7 +48,7 @@ def mass_properties_dict(props: MassProperties) -> dict[str, Any]:
     return {"mass": props.mass, "cog": list(props.cog), "inertia": [list(row) for row in props.inertia]}
 
 
-def problem_summary(problem: Problem, heuristic_check: "ProfileCheck | None" = None) -> dict[str, Any]:
+def problem_summary(problem: Problem, heuristic_check: ProfileCheck | None = None) -> dict[str, Any]:
     """The ``check --json`` object: the spec's keys plus limits, surface, loads, the motor check, and what
     the paper's heuristic profile does to the floor (``heuristic_friction_use_max`` and where; null when
     ``heuristic_check`` is None: no heuristic profile)."""
@@ -210,7 +210,7 @@ def format_mass_properties(summary: dict[str, Any]) -> str:
     return "\n".join(lines)
 
 
-def plan_summary(problem: Problem, plan: "VelocityPlan", check: "ProfileCheck | None" = None) -> dict[str, Any]:
+def plan_summary(problem: Problem, plan: VelocityPlan, check: ProfileCheck | None = None) -> dict[str, Any]:
     """The ``plan --json`` object (spec keys plus junction speeds, planner info and, from ``check``, the
     largest friction use and where; null without a check)."""
     traj = plan.trajectory

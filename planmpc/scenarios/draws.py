@@ -13,8 +13,9 @@ Readers take a :class:`~planmpc._tables.TableReader` so every bad value is an
 from __future__ import annotations
 
 import difflib
+from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import Any, Sequence
+from typing import Any
 
 import numpy as np
 

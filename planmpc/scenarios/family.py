@@ -17,9 +17,10 @@ from __future__ import annotations
 
 import copy
 import difflib
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import TYPE_CHECKING, Any, Literal, Mapping, Union
+from typing import TYPE_CHECKING, Any, Literal
 
 from .._tables import TableReader, _describe
 from ..errors import InputError
@@ -142,7 +143,7 @@ class ProblemCourse:
     kind: Literal["problems"] = field(default="problems", init=False)
 
 
-CourseSpec = Union[LineArcCourse, WaypointCourse, ProblemCourse]
+CourseSpec = LineArcCourse | WaypointCourse | ProblemCourse
 
 
 @dataclass(frozen=True)
@@ -251,7 +252,7 @@ class Family:
     tables: Mapping[str, Mapping[str, Any]] = field(default_factory=dict, hash=False)
     path: Path | None = field(default=None, compare=False)
 
-    def scenario(self, index: int) -> "Scenario":
+    def scenario(self, index: int) -> Scenario:
         """Scenario ``index`` (>= 0) of this family: the same in every process.
 
         Raises
@@ -263,7 +264,7 @@ class Family:
 
         return generate_scenario(self, index)
 
-    def scenarios(self, indices: range | list[int] | None = None) -> list["Scenario"]:
+    def scenarios(self, indices: range | list[int] | None = None) -> list[Scenario]:
         """Scenarios at ``indices`` (default: 0 .. count - 1)."""
         return [self.scenario(i) for i in (range(self.count) if indices is None else indices)]
 

@@ -29,8 +29,8 @@ from ..loader import parse_problem
 from ..planning.heuristic import plan_heuristic
 from ..problem import Problem
 from .courses import draw_course
-from .features import self_clearance
 from .family import Family
+from .features import self_clearance
 from .placement import place_load, place_patch
 from .redraw import Redraw, quantize
 from .scenario import Scenario, course_params, fingerprint

@@ -122,7 +122,7 @@ class SimResult:
     log: SimLog = field(repr=False)
     mpc: MpcStats = field(default_factory=MpcStats)
     mu_estimate: float | None = None
-    mu_patches: tuple["PatchEstimate", ...] = ()
+    mu_patches: tuple[PatchEstimate, ...] = ()
     wheel_error_rms: float | None = None
     wall_time: float = field(default=0.0, compare=False)
 

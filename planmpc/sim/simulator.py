@@ -35,7 +35,7 @@ from __future__ import annotations
 
 import math
 import time as clock
-from typing import Callable, Mapping
+from collections.abc import Callable, Mapping
 
 import numpy as np
 

@@ -19,11 +19,12 @@ was in flight; nothing finished is lost (it is on disk already).
 from __future__ import annotations
 
 import concurrent.futures as cf
-from concurrent.futures.process import BrokenProcessPool
 import multiprocessing
 import os
 import sys
-from typing import Any, Callable, Iterable, Protocol
+from collections.abc import Callable, Iterable
+from concurrent.futures.process import BrokenProcessPool
+from typing import Any, Protocol
 
 #: Environment of worker processes: one thread per library, since the engine already uses every core.
 WORKER_ENV = {"OMP_NUM_THREADS": "1", "OPENBLAS_NUM_THREADS": "1", "MKL_NUM_THREADS": "1"}

@@ -22,9 +22,10 @@ import math
 import sys
 import time
 from collections import Counter
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Sequence
+from typing import Any
 
 from .engine import DaskEngine, Engine, ProcessEngine
 from .sources import SweepScenario, SweepSource

@@ -9,7 +9,7 @@ cache is theirs); the cache's atomic writes make that safe.
 
 from __future__ import annotations
 
-from typing import Sequence
+from collections.abc import Sequence
 
 from .tasks import ScenarioRef
 

@@ -282,7 +282,7 @@ class HpipmOcpQp:
             self._none, self._none, self._qp,
         ]
         self._get_args = [self._sol, self.ux.pointers, self.xx.pointers, self._none, self._none, self.pi.pointers,
-                          *[l.pointers for l in self.lam]]
+                          *[lam.pointers for lam in self.lam]]
         self.nz = ocp.nz
 
     def solve(

@@ -7,8 +7,9 @@ numeric vector with :meth:`Layout.pack`. Neither writes an offset by hand.
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from dataclasses import dataclass
-from typing import Any, Mapping
+from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray

@@ -70,7 +70,6 @@ parameters are named (:func:`parameter_layout`, a :class:`~.layout.Layout`).
 from __future__ import annotations
 
 import functools
-
 from typing import Any
 
 import casadi as ca
@@ -287,7 +286,7 @@ class Ocp:
         self.lbz, self.ubz = lbz, ubz
 
     @staticmethod
-    def shared(robot: Robot, limits: Limits, settings: NmpcSettings) -> "Ocp":
+    def shared(robot: Robot, limits: Limits, settings: NmpcSettings) -> Ocp:
         """The OCP for these arguments, built once per process (see :func:`_shared_ocp`)."""
         return _shared_ocp(robot, limits, settings)
 

@@ -28,16 +28,16 @@ Failure handling (never an unchecked command):
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass, field
-from typing import Callable
 
 import numpy as np
 from numpy.typing import NDArray
 
+from ... import tyre_law
 from ...body import MassProperties
 from ...planning.trajectory import Trajectory
 from ...problem import Problem
-from ... import tyre_law
 from ...quasistatic import GRAVITY, body_contact_forces
 from ...sim.tracker import PathTracker
 from ..estimator import BodyEstimate
@@ -113,20 +113,20 @@ class WheelPlan:
         return self.t0 + self.dt * len(self.a)
 
     @staticmethod
-    def from_solution(t0: float, dt: float, sol: OcpSolution, slips: tuple[FloatArray, FloatArray] | None = None) -> "WheelPlan":
+    def from_solution(t0: float, dt: float, sol: OcpSolution, slips: tuple[FloatArray, FloatArray] | None = None) -> WheelPlan:
         """The plan of an NMPC solution (with the wheels' slips for its forces, if given)."""
         assert sol.x is not None and sol.u is not None
         slip_r, slip_l = slips if slips is not None else (None, None)
         return WheelPlan(t0, dt, sol.x[:, 3].copy(), sol.x[:, 4].copy(), sol.u[:, 0].copy(), sol.u[:, 1].copy(), slip_r, slip_l)
 
     @staticmethod
-    def from_trajectory(t0: float, dt: float, trajectory: Trajectory, t_traj: float, stages: int) -> "WheelPlan":
+    def from_trajectory(t0: float, dt: float, trajectory: Trajectory, t_traj: float, stages: int) -> WheelPlan:
         """Follow a trajectory open loop from its time ``t_traj`` for ``stages`` stages."""
         smp = trajectory.at_time(t_traj + dt * np.arange(stages + 1))
         return WheelPlan(t0, dt, smp.v, smp.omega, np.diff(smp.v) / dt, np.diff(smp.omega) / dt)
 
     @staticmethod
-    def stop(t0: float, v: float, omega: float, a_max: float, alpha_max: float, dt: float, stages: int) -> "WheelPlan":
+    def stop(t0: float, v: float, omega: float, a_max: float, alpha_max: float, dt: float, stages: int) -> WheelPlan:
         """Brake to rest at the limits from (v, omega)."""
         t = dt * np.arange(stages + 1)
         vs = np.sign(v) * np.maximum(abs(v) - a_max * t, 0.0)

@@ -20,8 +20,9 @@ project's models directly, so the checker does not trust the affine fits.
 from __future__ import annotations
 
 from abc import ABC, abstractmethod
+from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import Any, ClassVar, Literal, Sequence
+from typing import Any, ClassVar, Literal
 
 import numpy as np
 from numpy.typing import NDArray
@@ -57,12 +58,12 @@ class AccelInterval:
     dhi: FloatArray
 
     @staticmethod
-    def unbounded(shape: tuple[int, ...]) -> "AccelInterval":
+    def unbounded(shape: tuple[int, ...]) -> AccelInterval:
         """(-inf, inf) with zero slopes."""
         z = np.zeros(shape)
         return AccelInterval(np.full(shape, -np.inf), np.full(shape, np.inf), z, z.copy())
 
-    def intersect(self, other: "AccelInterval") -> "AccelInterval":
+    def intersect(self, other: AccelInterval) -> AccelInterval:
         """The intersection; slopes follow the bound that is active."""
         take_lo = other.lo > self.lo
         take_hi = other.hi < self.hi

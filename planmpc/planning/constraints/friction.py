@@ -31,7 +31,8 @@ castor's rolling resistance vanishes; the set there uses the standstill forces.
 
 from __future__ import annotations
 
-from typing import Any, ClassVar, Sequence
+from collections.abc import Sequence
+from typing import Any, ClassVar
 
 import numpy as np
 from numpy.typing import NDArray
@@ -39,7 +40,7 @@ from numpy.typing import NDArray
 from ...problem import Problem
 from ...quasistatic import GRAVITY, friction_use
 from ..pieces import Pieces
-from .base import AccelInterval, Side, DenseState, FloatArray, IntArray, NlpPoints, PointConstraint, linear_rows_interval
+from .base import AccelInterval, DenseState, FloatArray, IntArray, NlpPoints, PointConstraint, Side, linear_rows_interval
 
 #: Rows of the linear part, applied to (fx_r, fx_l, fy, mu n_r, mu n_l, n_c): each row <= 0.
 _ROWS = np.array(

@@ -16,15 +16,15 @@ the sqrt(b) term exactly (a nonconvex constraint, which ipopt handles).
 
 from __future__ import annotations
 
-from typing import Any, ClassVar, Sequence
+from collections.abc import Sequence
+from typing import Any, ClassVar
 
 import numpy as np
 from numpy.typing import NDArray
 
 from ...actuation import motor_current, motor_voltage
 from ..pieces import Affine
-from .base import SQRT_EPS, Side, AccelInterval, DenseState, FloatArray, IntArray, NlpPoints, PointConstraint, linear_rows_interval
-
+from .base import SQRT_EPS, AccelInterval, DenseState, FloatArray, IntArray, NlpPoints, PointConstraint, Side, linear_rows_interval
 
 #: Relative margin of the screening of the exact program's rows.
 _SCREEN_MARGIN = 1e-6
