@@ -68,14 +68,14 @@ class MassProperties:
         return MassProperties(
             float(mass),
             (float(cog[0]), float(cog[1]), float(cog[2])),
-            tuple(tuple(float(v) for v in row) for row in sym),  # type: ignore[arg-type]
+            tuple((float(row[0]), float(row[1]), float(row[2])) for row in sym),
         )
 
     def combine(self, others: Sequence[MassProperties]) -> MassProperties:
         """Mass properties of this body rigidly joined with ``others`` (parallel-axis theorem)."""
         parts = [self, *others]
         mass = sum(p.mass for p in parts)
-        cog = sum(p.mass * p.cog_array for p in parts) / mass
+        cog = np.asarray(sum(p.mass * p.cog_array for p in parts)) / mass
         inertia = np.zeros((3, 3))
         for p in parts:
             d = p.cog_array - cog
@@ -264,4 +264,4 @@ def loaded_mass_properties(base: MassProperties, loads: Sequence[Load], s: float
 def load_events(loads: Sequence[Load]) -> list[float]:
     """Sorted arc lengths where the set of carried loads changes."""
     events = {load.at_s for load in loads if load.at_s > 0} | {load.until_s for load in loads if load.until_s is not None}
-    return sorted(events)  # type: ignore[type-var]
+    return sorted(events)

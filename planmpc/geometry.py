@@ -221,7 +221,7 @@ class Path:
             gap = math.hypot(a.x - b.x, a.y - b.y)
             if gap > POSITION_TOL:
                 raise InputError(f"section starts {gap:.3g} m from the end of the previous one", key=f"sections[{i}]")
-            dh = abs(wrap_angle(a.heading - b.heading))
+            dh = abs(float(wrap_angle(a.heading - b.heading)))
             if dh > HEADING_TOL:
                 raise InputError(
                     f"heading jumps by {math.degrees(dh):.3g} deg at the start of the section", key=f"sections[{i}]"

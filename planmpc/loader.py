@@ -253,7 +253,7 @@ def _path(t: TableReader) -> tuple[PathSpec, Path]:
         specs = tuple(_section(s) for s in readers)
         if not specs:
             raise t.error("sections", "expected at least one section, got none")
-        spec = PathSpec(start, heading, v_start, v_end, specs)
+        spec = PathSpec((start[0], start[1]), heading, v_start, v_end, specs)
     else:
         for key in ("start", "heading_deg"):
             if t.has(key):

@@ -11,6 +11,8 @@ builds its interval model), so neither is helped by work done for the other.
 
 from __future__ import annotations
 
+from functools import partial
+
 from ..loader import bundled_problems, load_problem
 from ..planning.optimal import DEFAULT_GRID, OptimalSetup, plan_optimal
 from ..planning.result import PlanStatus
@@ -39,9 +41,9 @@ def run(quick: bool) -> list[BenchResult]:
         results.extend(
             compare(
                 f"optimal fast passes, {PROBLEM}, N={n}",
-                lambda s=setup: _solved(s, "fast"),
+                partial(_solved, setup, "fast"),
                 f"optimal exact ipopt, {PROBLEM}, N={n}",
-                lambda s=setup: _solved(s, "exact"),
+                partial(_solved, setup, "exact"),
                 runs=runs,
                 warmup=1,
                 note="backward + forward Newton passes, numpy",
@@ -55,7 +57,7 @@ def run(quick: bool) -> list[BenchResult]:
         p = load_problem(name)
         r = measure(
             f"plan_optimal fast, N={DEFAULT_GRID}, {name}",
-            lambda p=p: plan_optimal(p),
+            partial(plan_optimal, p),
             runs=5 if quick else 20,
             warmup=1,
         )

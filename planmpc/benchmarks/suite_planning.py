@@ -5,6 +5,7 @@ from __future__ import annotations
 import subprocess
 import sys
 import tempfile
+from functools import partial
 from pathlib import Path
 
 import numpy as np
@@ -32,9 +33,9 @@ def run(quick: bool) -> list[BenchResult]:
         results.append(
             compare(
                 f"heuristic two passes, {n} sections",
-                lambda b=b, bounds=bounds: two_pass(b, bounds.v_cap, bounds.a_limit, 0.0, 0.0),
+                partial(two_pass, b, bounds.v_cap, bounds.a_limit, 0.0, 0.0),
                 f"ruckig per section, {n} sections",
-                lambda lengths=lengths, v=v, bounds=bounds: ruckig_section_durations(lengths, v[:-1], v[1:], bounds.v_cap, bounds.a_limit),
+                partial(ruckig_section_durations, lengths, v[:-1], v[1:], bounds.v_cap, bounds.a_limit),
                 runs=runs,
                 batch=max(1, 200 // n),
                 note="junction speeds and regions only",
@@ -43,9 +44,9 @@ def run(quick: bool) -> list[BenchResult]:
         results.extend(
             compare(
                 f"heuristic plan_heuristic, {n} sections",
-                lambda p=problem: plan_heuristic(p),
+                partial(plan_heuristic, problem),
                 f"ruckig per section, {n} sections",
-                lambda lengths=lengths, v=v, bounds=bounds: ruckig_section_durations(lengths, v[:-1], v[1:], bounds.v_cap, bounds.a_limit),
+                partial(ruckig_section_durations, lengths, v[:-1], v[1:], bounds.v_cap, bounds.a_limit),
                 runs=runs,
                 batch=max(1, 200 // n),
                 note="with the trajectory and the section table",

@@ -7,6 +7,8 @@ least 100 times faster than real time.
 
 from __future__ import annotations
 
+from functools import partial
+
 from ..dynamics.params import PlantParams
 from ..dynamics.plant import Plant, rest_state
 from ..loader import load_problem
@@ -39,7 +41,7 @@ def run(quick: bool) -> list[BenchResult]:
         problem = load_problem(name)
         progress(f"low-mode run {name}")
         sim_time = simulate(problem, "low").time
-        entry = measure(f"low-mode run {name} (whole run)", lambda p=problem: simulate(p, "low"), runs=3 if quick else 7, warmup=1)
+        entry = measure(f"low-mode run {name} (whole run)", partial(simulate, problem, "low"), runs=3 if quick else 7, warmup=1)
         rtf = sim_time / (entry.median_ms * 1e-3)
         p95 = sim_time / (entry.p95_ms * 1e-3)
         results.append(

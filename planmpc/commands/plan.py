@@ -4,9 +4,15 @@ from __future__ import annotations
 
 import argparse
 import math
+from typing import TYPE_CHECKING
 
 from ..errors import InputError
 from . import Infeasible, add_json_plot, add_problem, csv_target, plot_target, print_json, warn
+
+if TYPE_CHECKING:  # types only: a plain `plan` imports as little as it can
+    from ..planning.grid import OptimalSolver
+    from ..planning.result import VelocityPlan
+    from ..problem import Problem
 
 #: Profiles ``plan --profile`` offers.
 PROFILES = ("heuristic", "ruckig", "optimal")
@@ -66,13 +72,13 @@ def add_optimal_options(p: argparse.ArgumentParser, default_solver: bool = False
     )
 
 
-def plan_optimal_checked(problem: object, grid: int | None, solver: str | None) -> object:
+def plan_optimal_checked(problem: Problem, grid: int | None, solver: OptimalSolver | None) -> VelocityPlan:
     """:func:`~planmpc.planning.optimal.plan_optimal`; a ``--grid`` too small for the path is bad input."""
     from ..planning.grid import GridTooSmall
     from ..planning.optimal import plan_optimal
 
     try:
-        return plan_optimal(problem, grid, solver or "fast")  # type: ignore[arg-type]
+        return plan_optimal(problem, grid, solver or "fast")
     except GridTooSmall as exc:
         raise grid_error(problem, exc) from None
 
@@ -82,7 +88,7 @@ def grid_error(problem: object, exc: Exception) -> InputError:
     return InputError(f"{exc}: give a larger --grid or leave it out", file=getattr(problem, "source", None), key="--grid")
 
 
-def make_plan(problem: object, args: argparse.Namespace) -> object:
+def make_plan(problem: Problem, args: argparse.Namespace) -> VelocityPlan:
     """The plan the options ask for."""
     from ..planning import plan_heuristic
 
@@ -97,10 +103,10 @@ def make_plan(problem: object, args: argparse.Namespace) -> object:
     if args.profile == "heuristic":
         if args.jerk is not None:
             raise InputError("--jerk applies to --profile ruckig only", key="--jerk")
-        return plan_heuristic(problem)  # type: ignore[arg-type]
+        return plan_heuristic(problem)
     from ..planning.ruckig_profile import plan_ruckig
 
-    return plan_ruckig(problem, args.jerk)  # type: ignore[arg-type]
+    return plan_ruckig(problem, args.jerk)
 
 
 def cmd_plan(args: argparse.Namespace) -> int:
@@ -113,28 +119,30 @@ def cmd_plan(args: argparse.Namespace) -> int:
         raise InputError("--dt is the sample period of --csv: give --csv FILE too", key="--dt")
     problem = load_problem(args.problem)
     plan = make_plan(problem, args)
-    if not plan.ok:  # type: ignore[attr-defined]
-        raise Infeasible(f"{problem.name}: {plan.message}")  # type: ignore[attr-defined]
+    if not plan.ok:
+        raise Infeasible(f"{problem.name}: {plan.message}")
+    trajectory = plan.trajectory
+    assert trajectory is not None  # a plan that is ok has one
     dt = 0.01 if args.dt is None else args.dt
     if csv is not None:
-        rows = plan.trajectory.duration / dt + 2  # type: ignore[attr-defined]
+        rows = trajectory.duration / dt + 2
         if rows > MAX_CSV_ROWS:
             raise InputError(
-                f"the CSV would have {rows:.3g} rows (more than {MAX_CSV_ROWS:g}) for a {plan.trajectory.duration:.6g} s "  # type: ignore[attr-defined]
-                f"profile: give --dt {plan.trajectory.duration / (MAX_CSV_ROWS - 2):.2g} or more",  # type: ignore[attr-defined]
+                f"the CSV would have {rows:.3g} rows (more than {MAX_CSV_ROWS:g}) for a {trajectory.duration:.6g} s "
+                f"profile: give --dt {trajectory.duration / (MAX_CSV_ROWS - 2):.2g} or more",
                 key="--dt",
             )
     from ..planning.violations import check_profile
     from ..report.summary import friction_warning
 
-    check = check_profile(problem, plan.trajectory)  # type: ignore[arg-type, attr-defined]
-    summary = plan_summary(problem, plan, check)  # type: ignore[arg-type]
+    check = check_profile(problem, trajectory)
+    summary = plan_summary(problem, plan, check)
     if csv is not None:
-        plan.trajectory.to_csv(csv, dt=dt)  # type: ignore[attr-defined]
+        trajectory.to_csv(csv, dt=dt)
     if plot is not None:
         from ..report.plan_figure import plot_plan
 
-        plot_plan(problem, plan, plot, check=check)  # type: ignore[arg-type]
+        plot_plan(problem, plan, plot, check=check)
     if args.json:
         print_json(summary)
     else:

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+from typing import Any
 
 from . import add_json_plot, add_problem, plot_target, print_json, warn
 
@@ -10,7 +11,7 @@ from . import add_json_plot, add_problem, plot_target, print_json, warn
 def cmd_problems(args: argparse.Namespace) -> int:
     from ..loader import bundled_problems, load_problem
 
-    rows = []
+    rows: list[dict[str, Any]] = []
     for name in bundled_problems():
         problem = load_problem(name)
         rows.append({"name": name, "description": problem.description, "length": problem.path.length})

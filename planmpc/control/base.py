@@ -20,19 +20,23 @@ from numpy.typing import NDArray
 
 from ..motor_law import driver_window
 from ..robot import Robot
+from .estimator import ImuPoseReading
 
 FloatArray = NDArray[np.float64]
 
 
 @runtime_checkable
 class Controller(Protocol):
-    """A controller the simulator can run."""
+    """A controller the simulator can run (``name``, ``telemetry`` and its names read-only)."""
 
-    name: str
-    telemetry: FloatArray
-    telemetry_names: tuple[str, ...]
+    @property
+    def name(self) -> str: ...
+    @property
+    def telemetry(self) -> FloatArray: ...
+    @property
+    def telemetry_names(self) -> tuple[str, ...]: ...
 
-    def step(self, reading: SensorReadingLike) -> tuple[float, float]:
+    def step(self, reading: ControllerReading) -> tuple[float, float]:
         """Voltages (V, right then left) for the next control period."""
         ...
 
@@ -43,11 +47,21 @@ class Controller(Protocol):
 
 
 class SensorReadingLike(Protocol):
-    """The fields of :class:`~planmpc.sim.sensors.SensorReading` the low level needs."""
+    """The fields of :class:`~planmpc.sim.sensors.SensorReading` the low level needs (read-only)."""
 
-    t: float
-    omega_r: float
-    omega_l: float
+    @property
+    def t(self) -> float: ...
+    @property
+    def omega_r(self) -> float: ...
+    @property
+    def omega_l(self) -> float: ...
+
+
+class ControllerReading(SensorReadingLike, ImuPoseReading, Protocol):
+    """What the simulator hands a controller each period: encoders, IMU and (sometimes) the pose.
+
+    The low level reads only :class:`SensorReadingLike`'s fields; the high level all of them.
+    """
 
 
 @dataclass(frozen=True)

@@ -28,13 +28,18 @@ FloatArray = NDArray[np.float64]
 
 
 class ImuPoseReading(Protocol):
-    """The sensor fields the estimator reads (see :class:`planmpc.sim.sensors.SensorReading`)."""
+    """The sensor fields the estimator reads (see :class:`planmpc.sim.sensors.SensorReading`; read-only)."""
 
-    t: float
-    gyro: float
-    accel_x: float
-    accel_y: float
-    pose: tuple[float, float, float] | None
+    @property
+    def t(self) -> float: ...
+    @property
+    def gyro(self) -> float: ...
+    @property
+    def accel_x(self) -> float: ...
+    @property
+    def accel_y(self) -> float: ...
+    @property
+    def pose(self) -> tuple[float, float, float] | None: ...
 
 
 @dataclass(frozen=True)

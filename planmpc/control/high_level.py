@@ -28,7 +28,6 @@ from __future__ import annotations
 
 import math
 from enum import IntEnum
-from typing import Protocol
 
 import numpy as np
 from numpy.typing import NDArray
@@ -38,9 +37,9 @@ from ..planning.trajectory import Trajectory
 from ..problem import Problem
 from ..sim.tracker import PathTracker
 from .adaptive_pid import AdaptationSettings, AdaptiveWheelPid
-from .base import DriverLimits, MpcStats, SensorReadingLike, sanitize_voltage
+from .base import ControllerReading, DriverLimits, MpcStats, sanitize_voltage
 from .curve_hazard import HazardSettings, curve_hazard_surface
-from .estimator import BodyEstimator, EstimatorNoise, ImuPoseReading
+from .estimator import BodyEstimator, EstimatorNoise
 from .friction_belief import FrictionBeliefLike
 from .nmpc.ocp import Ocp
 from .nmpc.settings import NmpcSettings, SolveMode
@@ -51,8 +50,8 @@ from .wheel_model import PoleDesign, WheelModel
 FloatArray = NDArray[np.float64]
 
 
-class Reading(SensorReadingLike, ImuPoseReading, Protocol):
-    """What the high level reads each period: encoders, IMU and (sometimes) the pose."""
+#: What the high level reads each period: encoders, IMU and (sometimes) the pose.
+Reading = ControllerReading
 
 
 class Telemetry(IntEnum):

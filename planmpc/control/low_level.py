@@ -175,6 +175,7 @@ class LowLevelController:
         while self._next_model < len(self._schedule) and self._schedule[self._next_model][0] <= k:
             model = self._schedule[self._next_model][1]
             for wheel in self.wheels:
+                assert isinstance(wheel, WheelPid)  # the schedule is for fixed gains (checked when built)
                 wheel.set_model(model)
             self._next_model += 1
         ref_r, ref_l = self.ref_r, self.ref_l

@@ -98,11 +98,13 @@ def _high(kind: BeliefKind, name: str) -> Builder:
 
         mode = SolveMode(options.get("nmpc_mode", SolveMode.RTI))
         settings = options.get("nmpc_settings") or NmpcSettings()
+        belief_settings = options.get("belief_settings") or fb.BeliefSettings()
+        assert isinstance(settings, NmpcSettings) and isinstance(belief_settings, fb.BeliefSettings)
         mu = problem.surface.mu
         belief: fb.FrictionBeliefLike
         detector = None
         if kind == "learned":
-            belief = fb.FrictionBelief(problem.robot, mu, period, options.get("belief_settings") or fb.BeliefSettings())
+            belief = fb.FrictionBelief(problem.robot, mu, period, belief_settings)
             slip_settings = SlipSettings.for_problem(problem, period)
             overrides = options.get("slip_overrides")
             if overrides:
@@ -117,7 +119,7 @@ def _high(kind: BeliefKind, name: str) -> Builder:
         return HighLevelController(
             problem, trajectory, period, horizon, belief=belief, detector=detector,
             planner=replan_planner if options.get("replan", True) else None, mode=mode,
-            settings=settings, name=name,  # type: ignore[arg-type]
+            settings=settings, name=name,
             hazard=_hazard(kind, options.get("hazard", True)),
         )
 

@@ -49,7 +49,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 from numpy.typing import NDArray
@@ -109,10 +109,10 @@ class SlipSettings:
 
     @staticmethod
     def for_sensors(
-        counts_per_rev: int, period: float, wheel_radius: float, accel_noise: float, gyro_noise: float, **kwargs: float
+        counts_per_rev: int, period: float, wheel_radius: float, accel_noise: float, gyro_noise: float, **kwargs: Any
     ) -> SlipSettings:
         """Settings for these sensors: one encoder count per control period at the rim, the IMU's noise."""
-        return SlipSettings(  # type: ignore[arg-type]
+        return SlipSettings(
             encoder_resolution=2 * math.pi * wheel_radius / (counts_per_rev * period),
             accel_noise=accel_noise,
             gyro_noise=gyro_noise,

@@ -136,7 +136,7 @@ def compiled(fun: Any, what: str | None = None, seconds: float | None = None) ->
             gen.generate(tmp + os.sep)
             source_file = Path(tmp, f"{name}.c")
             source = source_file.read_bytes()
-            digest = hashlib.sha256(source + ca.__version__.encode() + " ".join(CFLAGS).encode()).hexdigest()[:16]
+            digest = hashlib.sha256(source + str(ca.__version__).encode() + " ".join(CFLAGS).encode()).hexdigest()[:16]
             target = directory / f"{name}-{digest}.so"
             if not is_valid_library(target):
                 if on_compile is not None:

@@ -208,7 +208,11 @@ def build_plant_model(sym: Any = ca.SX) -> PlantModel:
 
     # Driven wheels: contact velocities, slip, force per unit load.
     contact_vx = (vel_u + r * half, vel_u - r * half)  # right wheel at y = -T/2, left at +T/2
-    slip_dot, per_load, uses, true_slip, lat_slip = [], [], [], [], []
+    slip_dot: list[Any] = []
+    per_load: list[Any] = []
+    uses: list[Any] = []
+    true_slip: list[Any] = []
+    lat_slip: list[Any] = []
     for i in range(2):
         rim = rw * w[i]
         v_ref = tyre.reference_speed(rim, contact_vx[i], P["speed_floor"])

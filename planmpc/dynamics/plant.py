@@ -106,9 +106,9 @@ class Plant:
         self._next = np.zeros(NX)
         self._buffer, self._trigger = self.function.buffer()
         for i, arr in enumerate((self.state, self._u, self.params, self._dt)):
-            self._buffer.set_arg(i, memoryview(arr))
-        self._buffer.set_res(0, memoryview(self._next))
-        self._buffer.set_res(1, memoryview(self.outputs))
+            self._buffer.set_arg(i, arr.data)
+        self._buffer.set_res(0, self._next.data)
+        self._buffer.set_res(1, self.outputs.data)
         self.refresh()
 
     def refresh(self) -> None:

@@ -25,6 +25,7 @@ from __future__ import annotations
 
 import time
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
@@ -108,7 +109,7 @@ def plan_optimal(problem: Problem, grid: int | None = None, solver: OptimalSolve
     t0 = time.perf_counter()
     setup = OptimalSetup.build(problem, grid)
     result = setup.solve(solver)
-    info = {
+    info: dict[str, Any] = {
         "grid": setup.grid.n,
         "solver": solver,
         "pieces": len(setup.pieces),
@@ -174,8 +175,8 @@ def section_table(setup: OptimalSetup, v: FloatArray) -> SectionTable:
     dt = 2.0 * ds / (v[:-1] + v[1:])
     sec = sec_of_piece[grid.piece]
     kinds = {"accel": a > _CRUISE_TOL, "cruise": np.abs(a) <= _CRUISE_TOL, "decel": a < -_CRUISE_TOL}
-    dist = {k: np.bincount(sec, weights=ds * m, minlength=n_sec) for k, m in kinds.items()}
-    dur = {k: np.bincount(sec, weights=dt * m, minlength=n_sec) for k, m in kinds.items()}
+    dist = {k: np.asarray(np.bincount(sec, weights=ds * m, minlength=n_sec), dtype=float) for k, m in kinds.items()}
+    dur = {k: np.asarray(np.bincount(sec, weights=dt * m, minlength=n_sec), dtype=float) for k, m in kinds.items()}
     v_peak = np.zeros(n_sec)
     np.maximum.at(v_peak, np.concatenate([sec, sec]), np.concatenate([v[:-1], v[1:]]))
     first = np.searchsorted(grid.s, path.boundaries[:-1], side="left")

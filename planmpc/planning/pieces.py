@@ -190,7 +190,11 @@ def build_pieces(problem: Problem) -> Pieces:
 
         samples = {va: quantities(*va) for va in ((1.0, 0.0), (2.0, 0.0), (3.0, 0.0), (1.0, 1.0), (0.0, 0.0), (0.0, 1.0))}
         for name in coeffs:
-            fitted = _fit(lambda v, a, name=name, samples=samples: samples[(v, a)][name], with_sqrt=name not in FORCE_NAMES)
+
+            def quantity(v: float, a: float, name: str = name, samples: dict[tuple[float, float], dict[str, FloatArray]] = samples) -> FloatArray:
+                return samples[(v, a)][name]
+
+            fitted = _fit(quantity, with_sqrt=name not in FORCE_NAMES)
             for slot, value in zip(coeffs[name], (fitted.c0, fitted.ca, fitted.cb, fitted.cv)):
                 slot[sel] = value
         for name in FORCE_NAMES:

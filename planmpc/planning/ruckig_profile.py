@@ -26,6 +26,7 @@ from __future__ import annotations
 
 import math
 import time
+from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -43,38 +44,38 @@ FloatArray = NDArray[np.float64]
 _REACH_MARGIN = 1e-9
 
 
-def _solver() -> tuple[object, object, object]:
+def _solver() -> tuple[Any, Any, Any]:  # ruckig's objects (the package has no type information)
     from ruckig import InputParameter, Ruckig
     from ruckig import Trajectory as RuckigTrajectory
 
     return Ruckig(1), InputParameter(1), RuckigTrajectory(1)
 
 
-def _calculate(otg: object, inp: object, out: object, L: float, v_in: float, v_out: float, cap: float, acc: float, jerk: float, vmin: float) -> bool:
+def _calculate(otg: Any, inp: Any, out: Any, L: float, v_in: float, v_out: float, cap: float, acc: float, jerk: float, vmin: float) -> bool:
     from ruckig import Result, RuckigError
 
-    inp.current_position = [0.0]  # type: ignore[attr-defined]
-    inp.current_velocity = [min(v_in, cap)]  # type: ignore[attr-defined]
-    inp.current_acceleration = [0.0]  # type: ignore[attr-defined]
-    inp.target_position = [L]  # type: ignore[attr-defined]
-    inp.target_velocity = [min(v_out, cap)]  # type: ignore[attr-defined]
-    inp.target_acceleration = [0.0]  # type: ignore[attr-defined]
-    inp.max_velocity = [cap]  # type: ignore[attr-defined]
-    inp.min_velocity = [vmin]  # type: ignore[attr-defined]
-    inp.max_acceleration = [acc]  # type: ignore[attr-defined]
-    inp.max_jerk = [jerk]  # type: ignore[attr-defined]
+    inp.current_position = [0.0]
+    inp.current_velocity = [min(v_in, cap)]
+    inp.current_acceleration = [0.0]
+    inp.target_position = [L]
+    inp.target_velocity = [min(v_out, cap)]
+    inp.target_acceleration = [0.0]
+    inp.max_velocity = [cap]
+    inp.min_velocity = [vmin]
+    inp.max_acceleration = [acc]
+    inp.max_jerk = [jerk]
     try:
-        ok = otg.calculate(inp, out) in (Result.Working, Result.Finished)  # type: ignore[attr-defined]
+        ok = otg.calculate(inp, out) in (Result.Working, Result.Finished)
     except RuckigError:
         return False
-    return ok and min(out.profiles[0][0].v) >= -1e-9  # type: ignore[attr-defined]
+    return ok and min(out.profiles[0][0].v) >= -1e-9
 
 
 #: Relative slack of section length for the last attempt (see :func:`_solve_section`).
 _LENGTH_SLACK = 1e-9
 
 
-def _solve_section(otg: object, inp: object, out: object, L: float, v_in: float, v_out: float, cap: float, acc: float, jerk: float) -> bool:
+def _solve_section(otg: Any, inp: Any, out: Any, L: float, v_in: float, v_out: float, cap: float, acc: float, jerk: float) -> bool:
     """One section (0, v_in, 0) -> (L, v_out, 0) into ``out``; True when ruckig found a forward profile.
 
     When the exit speed is exactly the reachable one (the section accelerates
@@ -102,7 +103,7 @@ def ruckig_section_durations(
     durations = np.empty(len(L))
     for i in range(len(L)):
         ok = _solve_section(otg, inp, out, L[i], a[i], b[i], c[i], acc[i], jerk)
-        durations[i] = out.duration if ok else np.nan  # type: ignore[attr-defined]
+        durations[i] = out.duration if ok else np.nan
     return durations
 
 
@@ -187,7 +188,7 @@ def plan_ruckig(problem: Problem, jerk: float | None = None) -> VelocityPlan:
             return VelocityPlan(
                 "ruckig", PlanStatus.FAILED, f"ruckig found no profile for section {i}", solve_ms=1e3 * (time.perf_counter() - t0)
             )
-        prof = out.profiles[0][0]  # type: ignore[attr-defined]
+        prof = out.profiles[0][0]
         for k, dt in enumerate(prof.t):
             if dt > 0:
                 segs.append((s_sec + prof.p[k], prof.v[k], prof.a[k], prof.j[k], dt))

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from pathlib import Path as FilePath
+from typing import Any
 
 import numpy as np
 
@@ -11,7 +12,7 @@ from . import style
 from .plan_figure import PROFILE_COLORS, draw_caps, draw_patches_s
 
 #: Line styles: the heuristic wide and pale underneath, so that ruckig and the optimum stay visible on it.
-_STYLE = {
+_STYLE: dict[str, dict[str, Any]] = {
     "heuristic": {"lw": 3.2, "alpha": 0.45},
     "ruckig": {"lw": 1.3, "ls": "--"},
     "optimal": {"lw": 1.6},

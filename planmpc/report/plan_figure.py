@@ -102,7 +102,7 @@ def plot_plan(
 
     pts = np.column_stack([sample.x, sample.y])
     segs = np.stack([pts[:-1], pts[1:]], axis=1)
-    lc = LineCollection(segs, cmap="viridis", linewidths=3.0)
+    lc = LineCollection(list(segs), cmap="viridis", linewidths=3.0)
     lc.set_array(0.5 * (sample.v[:-1] + sample.v[1:]))
     lc.set_clim(0, problem.limits.v_max)
     ax_p.add_collection(lc)

@@ -10,7 +10,7 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 
-RC = {
+RC: dict[Any, Any] = {  # matplotlib types its keys as a Literal of every rcParam
     "figure.dpi": 110,
     "savefig.dpi": 130,
     "font.size": 10,

@@ -74,6 +74,13 @@ def _first_patch(record: dict[str, Any]) -> dict[str, Any] | None:
     return patches[0] if patches else None
 
 
+def _patch(record: dict[str, Any]) -> dict[str, Any]:
+    """:func:`_first_patch` of a record known to have one."""
+    patch = _first_patch(record)
+    assert patch is not None
+    return patch
+
+
 def plot_excess(records: Sequence[dict[str, Any]], controllers: Sequence[str], family: str, file: str | FilePath) -> FilePath | None:
     """Excess of max error over the bound against the (first) patch's position relative to its curve, and against its mu.
 
@@ -85,20 +92,20 @@ def plot_excess(records: Sequence[dict[str, Any]], controllers: Sequence[str], f
     if not ctrls:
         return None
     fig, axes = style.figure(len(ctrls), 2, figsize=(11.5, 3.1 * len(ctrls) + 0.6), squeeze=False, constrained_layout=True)
-    mus = [_first_patch(r)["mu"] for r in rec]
+    mus = [_patch(r)["mu"] for r in rec]
     norm = style.plt.Normalize(min(mus), max(mus) if max(mus) > min(mus) else min(mus) + 1e-3)
     cmap = style.plt.get_cmap("viridis")
-    wheres = sorted({_first_patch(r)["where"] for r in rec})
+    wheres = sorted({_patch(r)["where"] for r in rec})
     where_colour = {w: f"C{i}" for i, w in enumerate(wheres)}
     scatter = None
     for row, c in zip(axes, ctrls):
         mine = [r for r in rec if r["controller"] == c]
         for w in wheres:
-            sel = [r for r in mine if _first_patch(r)["where"] == w]
+            sel = [r for r in mine if _patch(r)["where"] == w]
             if not sel:
                 continue
-            x = [(_first_patch(r).get("rel_s") if _first_patch(r).get("rel_s") is not None else np.nan) for r in sel]
-            mu = [_first_patch(r)["mu"] for r in sel]
+            x = [(_patch(r).get("rel_s") if _patch(r).get("rel_s") is not None else np.nan) for r in sel]
+            mu = [_patch(r)["mu"] for r in sel]
             ex = [r["excess"] for r in sel]
             marker = WHERE_MARKERS.get(w, "o")
             scatter = row[0].scatter(x, ex, c=mu, cmap=cmap, norm=norm, marker=marker, s=18, edgecolors="none", label=w)

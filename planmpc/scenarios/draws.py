@@ -88,20 +88,20 @@ def read_range(
     value = t.raw(name, default)
     if isinstance(value, Range):
         return value
-    bounds = dict(
+    bounds: dict[str, Any] = dict(
         minimum=minimum, maximum=maximum, exclusive_minimum=exclusive_minimum, exclusive_maximum=exclusive_maximum
     )
     if isinstance(value, (list, tuple)):
         if len(value) != 2:
             raise t.error(name, f"expected a number or [lo, hi], got {_describe(list(value))}")
         lo, hi = (
-            check_number(v, lambda msg, i=i: t.error(name, f"item {i}: {msg}"), **bounds)  # type: ignore[misc]
+            check_number(v, lambda msg, i=i: t.error(name, f"item {i}: {msg}"), **bounds)
             for i, v in enumerate(value)
         )
         if lo > hi:
             raise t.error(name, f"expected [lo, hi] with lo <= hi, got [{lo:g}, {hi:g}]")
         return Range(lo, hi)
-    x = check_number(value, lambda msg: t.error(name, f"{msg} (or [lo, hi])"), **bounds)  # type: ignore[arg-type]
+    x = check_number(value, lambda msg: t.error(name, f"{msg} (or [lo, hi])"), **bounds)
     return Range(x, x)
 
 

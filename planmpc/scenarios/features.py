@@ -77,7 +77,7 @@ def pick_curve(candidates: list[Feature], pick: CurvePick, u: float) -> Feature:
         return candidates[0]
     if pick == "last":
         return candidates[-1]
-    radii = [c.radius for c in candidates]
+    radii = [c.radius if c.radius is not None else math.inf for c in candidates]
     index = int(np.argmin(radii)) if pick == "sharpest" else int(np.argmax(radii))
     return candidates[index]
 

@@ -113,10 +113,10 @@ def _draw(family: Family, index: int, attempt: int, rng: np.random.Generator) ->
         if placed is not None:
             patches.append(placed)
     loads = []
-    for j, spec in enumerate(family.loads):
-        placed = place_load(spec, rng, nominal, f"loads[{j}]")
-        if placed is not None:
-            loads.append((j, placed))
+    for j, load_spec in enumerate(family.loads):
+        placed_load = place_load(load_spec, rng, nominal, f"loads[{j}]")
+        if placed_load is not None:
+            loads.append((j, placed_load))
 
     if patches:
         data["surface"]["patches"] = [{"s": [p["s_start"], p["s_end"]], "mu": p["mu"]} for p in patches]

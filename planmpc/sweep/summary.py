@@ -30,7 +30,8 @@ def distribution(values: Sequence[float]) -> dict[str, float | None]:
     """``p50``, ``p90``, ``p99`` and ``max`` of ``values`` (None for each when there are none)."""
     arr = np.asarray([v for v in values if v is not None], dtype=float)
     if arr.size == 0:
-        return {name: None for name, _ in PERCENTILES} | {"max": None}
+        empty: dict[str, float | None] = {name: None for name, _ in PERCENTILES}
+        return empty | {"max": None}
     out: dict[str, float | None] = {name: float(np.percentile(arr, q)) for name, q in PERCENTILES}
     out["max"] = float(np.max(arr))
     return out

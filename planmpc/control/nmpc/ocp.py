@@ -233,7 +233,7 @@ class Ocp:
             return x[2] - path_heading(x[0], path, js, jdk)
 
         res: list[Any] = []
-        lin = 0
+        lin: Any = 0
         for k in range(N + 1):
             x = X[k]
             if k > 0:

@@ -131,14 +131,14 @@ class _Linearisation:
         self.g = np.zeros(ocp.g.shape[0])
         self.hess = np.zeros(self.hess_sp.nnz())
         self.grad = np.zeros(ocp.nz)
-        self._buf.set_arg(0, memoryview(self.z))
-        self._buf.set_arg(1, memoryview(self.p))
+        self._buf.set_arg(0, self.z.data)
+        self._buf.set_arg(1, self.p.data)
         for i, out in enumerate((self.jac, self.g, self.hess, self.grad)):
-            self._buf.set_res(i, memoryview(out))
+            self._buf.set_res(i, out.data)
         self._gbuf, self._gtrigger = shared.constraints.buffer()
-        self._gbuf.set_arg(0, memoryview(self.z))
-        self._gbuf.set_arg(1, memoryview(self.p))
-        self._gbuf.set_res(0, memoryview(self.g))
+        self._gbuf.set_arg(0, self.z.data)
+        self._gbuf.set_arg(1, self.p.data)
+        self._gbuf.set_res(0, self.g.data)
 
     def __call__(self, z: np.ndarray, p: np.ndarray) -> None:
         """Evaluate everything at ``(z, p)``: J's and H's non-zeros, g and the gradient."""
@@ -388,8 +388,8 @@ class _ConicBackend:
             "x0": np.zeros(nz), "lam_x0": np.zeros(nz), "lam_a0": np.zeros(ng), "q": np.zeros(0), "p": np.zeros(0),
         }
         outputs = {"x": self._x, "cost": self._cost, "lam_a": self._lam_a, "lam_x": self._lam_x}
-        self._args = [memoryview(inputs[self.fn.name_in(i)]) for i in range(self.fn.n_in())]
-        self._res = [memoryview(outputs[self.fn.name_out(i)]) for i in range(self.fn.n_out())]
+        self._args = [inputs[self.fn.name_in(i)].data for i in range(self.fn.n_in())]
+        self._res = [outputs[self.fn.name_out(i)].data for i in range(self.fn.n_out())]
 
     def _call(self) -> dict[str, Any]:
         """Evaluate through a fresh zero-copy buffer (a buffer kept across calls carries stale state of CasADi's

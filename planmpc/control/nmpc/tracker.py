@@ -30,6 +30,7 @@ from __future__ import annotations
 import math
 from collections.abc import Callable
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
@@ -145,7 +146,7 @@ class TrackerStats:
     resyncs: int = 0
     solve_ms: list[float] = field(default_factory=list)
 
-    def summary(self) -> dict[str, float | int]:
+    def summary(self) -> dict[str, Any]:
         """``solves``, ``median_ms``, ``p95_ms``, ``max_ms``, ``failures``, ``fallbacks``."""
         ms = np.asarray(self.solve_ms) if self.solve_ms else np.zeros(1)
         return {
@@ -318,7 +319,7 @@ class NmpcTracker:
         self.stats.solves += 1
         self.stats.solve_ms.append(sol.solve_ms)
         late = self.time_budget_ms is not None and sol.solve_ms > self.time_budget_ms
-        if sol.ok and not late and np.all(np.isfinite(sol.x)) and np.all(np.isfinite(sol.u)):
+        if sol.ok and sol.x is not None and sol.u is not None and not late and np.all(np.isfinite(sol.x)) and np.all(np.isfinite(sol.u)):
             slips = self._slips(sol, mu, props) if cfg.slip_compensation else None
             self.plan = WheelPlan.from_solution(t, cfg.dt, sol, slips)
             self._u_prev = sol.u[0, :2].copy()

@@ -227,7 +227,7 @@ class FrictionCircles(PointConstraint):
         super().__init__(problem, pieces)
         f = pieces.forces
         mu = pieces.mu
-        scale = [1.0, 1.0, 1.0, mu, mu, 1.0]
+        scale: list[float | FloatArray] = [1.0, 1.0, 1.0, mu, mu, 1.0]
         names = ("fx_r", "fx_l", "fy", "n_r", "n_l", "n_c")
         weight = np.array([p.mass for p in pieces.props]) * GRAVITY
         #: Force unit of the coefficients (N): mu m g per piece.
