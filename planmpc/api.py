@@ -28,7 +28,7 @@ from typing import TYPE_CHECKING, Any, Literal, NamedTuple
 
 if TYPE_CHECKING:
     from .experiment import ExperimentResult
-    from .planning.compare import Comparison
+    from .planning.comparison import Comparison
     from .planning.result import VelocityPlan
     from .planning.trajectory import Trajectory
     from .planning.violations import ProfileCheck
@@ -126,7 +126,7 @@ def compare(problem: Problem, *, grid: int | None = None, solver: Solver = "fast
         along s, ``friction_use_max``, ``violations``); ``.failures`` lists
         the methods that found no profile.
     """
-    from .planning.compare import compare_profiles
+    from .planning.comparison import compare_profiles
 
     return compare_profiles(problem, grid, solver, jerk)
 

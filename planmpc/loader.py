@@ -28,7 +28,7 @@ from .ranges import (
     range_of,
 )
 from .robot import PRESETS, Motor, Robot, Tyre
-from .sim.config import LOAD_PICKUPS, SensorSettings, SimSettings
+from .run_settings import LOAD_PICKUPS, SensorSettings, SimSettings
 from .surface import Patch, Surface
 
 #: Directory of the bundled problem files (shipped as package data).

@@ -15,7 +15,7 @@ from numpy.typing import ArrayLike, NDArray
 from .body import Load, MassProperties, loaded_mass_properties
 from .geometry import Path, SectionSpec
 from .robot import Robot, paper_robot
-from .sim.config import SensorSettings, SimSettings
+from .run_settings import SensorSettings, SimSettings
 from .surface import Surface
 
 FloatArray = NDArray[np.float64]

@@ -59,3 +59,18 @@ class Surface:
     def breakpoints(self) -> list[float]:
         """Sorted arc lengths where mu may change."""
         return sorted({b for p in self.patches for b in (p.s_start, p.s_end)})
+
+
+class SurfaceLookup:
+    """Scalar ``Surface.mu_at_s`` (later patches override earlier ones), for the simulation loop."""
+
+    def __init__(self, surface: Surface) -> None:
+        self.mu = surface.mu
+        self._patches = [(p.s_start, p.s_end, p.mu) for p in reversed(surface.patches)]
+
+    def __call__(self, s: float) -> float:
+        """Friction coefficient at arc length ``s`` (m)."""
+        for s0, s1, mu in self._patches:
+            if s0 <= s < s1:
+                return mu
+        return self.mu

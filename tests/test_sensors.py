@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from planmpc.dynamics.model import NX, NY, State
-from planmpc.sim.config import SensorSettings
+from planmpc.run_settings import SensorSettings
 from planmpc.sim.sensors import Sensors
 
 

@@ -10,7 +10,7 @@ from .plan import MAX_JERK, add_optimal_options, grid_error, parse_jerk
 
 def cmd_compare(args: argparse.Namespace) -> int:
     from ..loader import load_problem
-    from ..planning.compare import compare_profiles
+    from ..planning.comparison import compare_profiles
     from ..planning.grid import GridTooSmall
     from ..report.compare_table import compare_summary, format_compare_table
 

@@ -32,10 +32,10 @@ from enum import IntEnum
 import numpy as np
 from numpy.typing import NDArray
 
+from ..path_projection import PathTracker
 from ..planning.replan import Planner, replan
 from ..planning.trajectory import Trajectory
 from ..problem import Problem
-from ..sim.tracker import PathTracker
 from .adaptive_pid import AdaptationSettings, AdaptiveWheelPid
 from .base import ControllerReading, DriverLimits, MpcStats, sanitize_voltage
 from .curve_hazard import HazardSettings, curve_hazard_surface

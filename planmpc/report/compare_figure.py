@@ -7,7 +7,7 @@ from typing import Any
 
 import numpy as np
 
-from ..planning.compare import Comparison
+from ..planning.comparison import Comparison
 from . import style
 from .plan_figure import PROFILE_COLORS, draw_caps, draw_patches_s
 

@@ -5,7 +5,7 @@ from __future__ import annotations
 import math
 from typing import Any
 
-from ..planning.compare import Comparison
+from ..planning.comparison import Comparison
 from ..planning.constraints import CONSTRAINT_NAMES
 
 

@@ -2,15 +2,15 @@
 
 ``from planmpc.sim import simulate`` runs one closed loop
 (:func:`planmpc.sim.simulator.simulate`). The settings dataclasses
-(:mod:`planmpc.sim.config`) import nothing heavy, so the problem types can
-use them; the rest (CasADi) is imported on first use.
+(:mod:`planmpc.run_settings`, re-exported here) import nothing heavy; the
+rest (CasADi) is imported on first use.
 """
 
 from __future__ import annotations
 
 from typing import Any
 
-from .config import SensorSettings, SimSettings
+from ..run_settings import SensorSettings, SimSettings
 
 __all__ = ["SensorSettings", "SimSettings", "simulate", "SimResult"]
 

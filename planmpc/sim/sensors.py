@@ -26,7 +26,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ..dynamics.model import Output, State
-from .config import SensorSettings
+from ..run_settings import SensorSettings
 
 FloatArray = NDArray[np.float64]
 

@@ -46,12 +46,13 @@ from ..dynamics.loads import pickup_velocity
 from ..dynamics.model import NX, NY, OUTPUT_NAMES, STATE_NAMES, Output, State
 from ..dynamics.params import PlantParams
 from ..dynamics.plant import Plant, PlantDiverged, rolling_state
+from ..path_projection import PathTracker
 from ..planning.result import VelocityPlan
 from ..problem import Problem
+from ..surface import SurfaceLookup
 from .patch_estimates import patch_estimates
 from .result import MpcStats, SimLog, SimResult, SimStatus
 from .sensors import Sensors
-from .tracker import PathTracker, SurfaceLookup
 
 #: Friction use (|F| / mu N) at which a driven wheel counts as slipping ...
 SLIP_ENTER = 0.95

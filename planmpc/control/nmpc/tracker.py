@@ -37,10 +37,10 @@ from numpy.typing import NDArray
 
 from ... import tyre_law
 from ...body import MassProperties
+from ...path_projection import PathTracker
 from ...planning.trajectory import Trajectory
 from ...problem import Problem
 from ...quasistatic import GRAVITY, body_contact_forces
-from ...sim.tracker import PathTracker
 from ..estimator import BodyEstimate
 from .converged import IpoptSolver, OptiBaseline
 from .horizon import path_window, speed_preference

@@ -7,7 +7,7 @@ from ..pieces import Pieces
 from .base import AccelBox, AccelInterval, Constraint, DenseState, NlpPoints, PointConstraint, SpeedCap
 from .friction import FrictionCircles
 from .kinematic import AccelerationLimit, SpeedLimit, WheelSpeedLimit, YawAccelerationLimit, YawRateLimit
-from .motor import MotorCurrent, MotorVoltage
+from .motor_limits import MotorCurrent, MotorVoltage
 
 #: Every limit, in the order ``violations`` lists them.
 CONSTRAINT_TYPES: tuple[type[Constraint], ...] = (

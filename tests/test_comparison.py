@@ -5,7 +5,7 @@ from __future__ import annotations
 import pytest
 
 from planmpc.loader import load_problem
-from planmpc.planning.compare import METHODS, compare_profiles
+from planmpc.planning.comparison import METHODS, compare_profiles
 from planmpc.planning.constraints import CONSTRAINT_NAMES
 from planmpc.report.compare_table import compare_summary, format_compare_table
 

@@ -1,4 +1,4 @@
-"""Fast scalar projection onto a path inside a moving window, for the simulation loop.
+"""Fast scalar projection onto a path inside a moving window, for the simulation loop and the controllers.
 
 :meth:`planmpc.geometry.Path.project` is exact and vectorised but costs
 about 0.3 ms per call for a few points, too much once per control period.
@@ -15,8 +15,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from ..geometry import Path
-from ..surface import Surface
+from .geometry import Path
 
 _TWO_PI = 2.0 * math.pi
 
@@ -100,18 +99,3 @@ class PathTracker:
                 cross = math.cos(heading) * ey - math.sin(heading) * ex
                 best = (sec.s0 + u, d if cross >= 0.0 else -d)
         return best
-
-
-class SurfaceLookup:
-    """Scalar ``Surface.mu_at_s`` (later patches override earlier ones), for the simulation loop."""
-
-    def __init__(self, surface: Surface) -> None:
-        self.mu = surface.mu
-        self._patches = [(p.s_start, p.s_end, p.mu) for p in reversed(surface.patches)]
-
-    def __call__(self, s: float) -> float:
-        """Friction coefficient at arc length ``s`` (m)."""
-        for s0, s1, mu in self._patches:
-            if s0 <= s < s1:
-                return mu
-        return self.mu

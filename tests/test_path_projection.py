@@ -8,7 +8,8 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from planmpc.loader import load_problem
-from planmpc.sim.tracker import PathTracker, SurfaceLookup
+from planmpc.path_projection import PathTracker
+from planmpc.surface import SurfaceLookup
 
 from .strategies import paths
 
