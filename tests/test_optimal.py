@@ -118,3 +118,39 @@ def test_sections_and_trajectory_agree_with_the_grid():
     assert np.all(sec.t_cruise[arcs] > 0.9 * sec.durations[arcs])
     ext = traj.extrema()
     assert ext["a"] <= problem.limits.a_max + 1e-9 and ext["v"] <= problem.limits.v_max + 1e-9
+
+
+def test_a_callers_constraint_is_kept_by_both_solvers_and_the_checker():
+    """plan_optimal(extra_constraints=...): a caller's speed limit on one section binds in both solvers,
+    which agree, and the checker measures it; a held ExactSolver builds its program once."""
+    from planmpc.planning.constraints import SpeedCap
+    from planmpc.planning.optimal import OptimalSetup
+    from planmpc.planning.optimal_exact import ExactSolver
+
+    class SlowSection(SpeedCap):
+        name = "slow_section"
+
+        def b_cap(self):
+            return np.where(self.pieces.section == 2, 0.5**2, np.inf)
+
+        def usage(self, dense):
+            return np.where(dense.section == 2, dense.v / 0.5, 0.0)
+
+    problem = load_problem("paper-fig4")
+    plain = plan_optimal(problem, 200)
+    fast = plan_optimal(problem, 200, extra_constraints=[SlowSection])
+    solver = ExactSolver()
+    exact = plan_optimal(problem, 200, "exact", extra_constraints=[SlowSection], exact_solver=solver)
+    again = plan_optimal(problem, 200, "exact", extra_constraints=[SlowSection], exact_solver=solver)
+    assert fast.ok and exact.ok and again.ok
+    assert exact.info["build_ms"] > 0.0 and again.info["build_ms"] == 0.0
+    assert fast.trajectory.duration > plain.trajectory.duration + 0.1
+    assert exact.trajectory.duration == pytest.approx(fast.trajectory.duration, rel=2e-3)
+    lo, hi = problem.path.boundaries[2], problem.path.boundaries[3]
+    s = np.linspace(lo + 1e-6, hi - 1e-6, 200)
+    assert np.max(fast.trajectory.at_s(s).v) <= 0.5 + 1e-6
+    assert np.max(plain.trajectory.at_s(s).v) > 0.6  # the limit is what slows it there
+    constraints = OptimalSetup.build(problem, 200, [SlowSection]).constraints
+    check = check_profile(problem, fast.trajectory, constraints)
+    assert check.usage_max["slow_section"] == pytest.approx(1.0, abs=1e-6)
+    assert check_profile(problem, plain.trajectory, constraints).violations["slow_section"] > 0.1

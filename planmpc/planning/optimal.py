@@ -24,8 +24,9 @@ problems. Both solvers use the cap, so they solve the same problem.
 from __future__ import annotations
 
 import time
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 from numpy.typing import NDArray
@@ -40,6 +41,13 @@ from .pieces import Pieces, build_pieces
 from .reachability import GridProfile, solve_fast, standstill_check
 from .result import PlanStatus, SectionTable, VelocityPlan
 from .trajectory import Trajectory
+
+if TYPE_CHECKING:
+    from .optimal_exact import ExactSolver
+
+#: Builds a caller's limit on the path pieces: a :class:`~.constraints.Constraint` subclass (their
+#: constructors take ``(problem, pieces)``) or any callable of that signature.
+ConstraintFactory = Callable[[Problem, Pieces], Constraint]
 
 FloatArray = NDArray[np.float64]
 
@@ -63,14 +71,18 @@ class OptimalSetup:
     constraints: tuple[Constraint, ...]
 
     @staticmethod
-    def build(problem: Problem, n: int | None = None) -> OptimalSetup:
-        """Pieces, constraints and a grid of ``n`` intervals for ``problem`` (None: :func:`auto_grid`)."""
+    def build(problem: Problem, n: int | None = None, extra_constraints: Sequence[ConstraintFactory] = ()) -> OptimalSetup:
+        """Pieces, constraints and a grid of ``n`` intervals for ``problem`` (None: :func:`auto_grid`).
+
+        ``extra_constraints`` are built on the same pieces and kept after the problem's own limits.
+        """
         pieces = build_pieces(problem)
         n = auto_grid(len(pieces)) if n is None else n
-        return OptimalSetup(problem, pieces, build_grid(pieces, n), build_constraints(problem, pieces))
+        constraints = build_constraints(problem, pieces) + tuple(make(problem, pieces) for make in extra_constraints)
+        return OptimalSetup(problem, pieces, build_grid(pieces, n), constraints)
 
-    def solve(self, solver: OptimalSolver = "fast") -> GridProfile:
-        """The grid profile by the chosen solver."""
+    def solve(self, solver: OptimalSolver = "fast", exact_solver: ExactSolver | None = None) -> GridProfile:
+        """The grid profile by the chosen solver (``exact_solver``: the caller's, else the module's)."""
         b0, b1 = self.problem.v_start**2, self.problem.v_end**2
         stuck = standstill_check(self.constraints)
         if stuck:
@@ -80,11 +92,18 @@ class OptimalSetup:
         if solver == "exact":
             from .optimal_exact import DEFAULT_SOLVER
 
-            return DEFAULT_SOLVER.solve(self.grid, self.constraints, b0, b1)
+            return (exact_solver or DEFAULT_SOLVER).solve(self.grid, self.constraints, b0, b1)
         raise ValueError(f"solver must be one of {OPTIMAL_SOLVERS}, got {solver!r}")
 
 
-def plan_optimal(problem: Problem, grid: int | None = None, solver: OptimalSolver = "fast") -> VelocityPlan:
+def plan_optimal(
+    problem: Problem,
+    grid: int | None = None,
+    solver: OptimalSolver = "fast",
+    *,
+    extra_constraints: Sequence[ConstraintFactory] = (),
+    exact_solver: ExactSolver | None = None,
+) -> VelocityPlan:
     """The traction-aware time-optimal profile of ``problem``.
 
     Parameters
@@ -97,6 +116,16 @@ def plan_optimal(problem: Problem, grid: int | None = None, solver: OptimalSolve
         250 pieces).
     solver
         ``"fast"`` (reachability passes) or ``"exact"`` (ipopt).
+    extra_constraints
+        The caller's limits, kept with the problem's own (toppra-style): each builds a
+        :class:`~.constraints.Constraint` on the path pieces (see :mod:`.constraints.base` for
+        writing one; both solvers take any :class:`~.constraints.SpeedCap`,
+        :class:`~.constraints.AccelBox` or :class:`~.constraints.PointConstraint`). Check the
+        result against them with ``check_profile(problem, trajectory, constraints)``, the
+        constraints of :meth:`OptimalSetup.build` with the same factories.
+    exact_solver
+        An :class:`~.optimal_exact.ExactSolver` the caller holds (its own options and cache of
+        built programs); None: the module's.
 
     Returns
     -------
@@ -107,8 +136,8 @@ def plan_optimal(problem: Problem, grid: int | None = None, solver: OptimalSolve
         program (``info["build_ms"]``).
     """
     t0 = time.perf_counter()
-    setup = OptimalSetup.build(problem, grid)
-    result = setup.solve(solver)
+    setup = OptimalSetup.build(problem, grid, extra_constraints)
+    result = setup.solve(solver, exact_solver)
     info: dict[str, Any] = {
         "grid": setup.grid.n,
         "solver": solver,

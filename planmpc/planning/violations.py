@@ -186,7 +186,9 @@ def check_profile(
         c.name: np.minimum(np.nan_to_num(c.usage(dense), nan=USAGE_CEILING, posinf=USAGE_CEILING), USAGE_CEILING)
         for c in constraints
     }
-    usage_max = {name: float(np.max(usage[name])) for name in CONSTRAINT_NAMES if name in usage}
+    # The problem's own limits in their documented order, then a caller's (plan_optimal's extra_constraints).
+    names = [n for n in CONSTRAINT_NAMES if n in usage] + [n for n in usage if n not in CONSTRAINT_NAMES]
+    usage_max = {name: float(np.max(usage[name])) for name in names}
     violations = {name: max(u - 1.0, 0.0) for name, u in usage_max.items()}
     order = np.argsort(dense.s, kind="stable")
     friction = usage["friction"]

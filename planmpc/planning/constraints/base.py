@@ -15,6 +15,38 @@ solver's Newton iteration needs. Three kinds:
 Every constraint also measures its *usage* (demand / limit, 1 at the limit) on
 a dense sampling of any trajectory (:class:`DenseState`), computed with the
 project's models directly, so the checker does not trust the affine fits.
+
+Writing a constraint
+--------------------
+A new limit subclasses one of the three kinds, sets ``name`` (its key in a
+check's ``violations``) and takes ``(problem, pieces)`` in its constructor
+(:class:`Constraint`'s own); pass the class to
+``plan_optimal(..., extra_constraints=[MyLimit])`` and both solvers keep it.
+
+- a :class:`SpeedCap` implements :meth:`Constraint.b_cap` (the cap on v^2 per
+  piece, inf where none) and :meth:`Constraint.usage`;
+- an :class:`AccelBox` implements :meth:`AccelBox.box` (lo, hi per piece)
+  and :meth:`Constraint.usage`;
+- a :class:`PointConstraint` (a set in (a, b) that depends on both) implements
+  :meth:`Constraint.interval` (the admissible a at each queried b, with the
+  slopes; the fast solver's Newton steps need them exact), the exact program's
+  rows (:meth:`PointConstraint.nlp_params`, ``nlp_rows``, ``nlp_bounds``,
+  ``nlp_screen``, ``nlp_aux_guess``; ``n_params``, ``n_aux``) and
+  :meth:`Constraint.usage`; :mod:`.friction` and :mod:`.motor_limits` are
+  the worked examples.
+
+Limits are per piece (the pieces are cut where the path's physics changes,
+:func:`~planmpc.planning.pieces.build_pieces`); a limit that should change
+elsewhere needs a cut there. For example, a speed limit on one section::
+
+    class SlowSection(SpeedCap):
+        name = "slow_section"
+
+        def b_cap(self):
+            return np.where(self.pieces.section == 1, 0.5**2, np.inf)
+
+        def usage(self, dense):
+            return np.where(dense.section == 1, dense.v / 0.5, 0.0)
 """
 
 from __future__ import annotations
