@@ -24,6 +24,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from enum import IntEnum
 
 import numpy as np
 from numpy.typing import NDArray
@@ -38,6 +39,17 @@ from .reference import PropsAlong, kinematic_speeds, shaped_references, slip_com
 from .wheel_model import PoleDesign, WheelModel
 
 FloatArray = NDArray[np.float64]
+
+class LowTelemetry(IntEnum):
+    """The low level's telemetry columns (logged by the simulator as ``ctrl_<name>``)."""
+
+    REF_R = 0  # wheel-speed reference, right (rad/s)
+    REF_L = 1  # ... left
+    GAIN_R = 2  # the wheel model's static gain, right (rad/s per V)
+    GAIN_L = 3  # ... left
+    B1_R = 4  # the wheel model's input gain b1, right
+    B1_L = 5  # ... left
+
 
 @dataclass(frozen=True)
 class LowLevelDesign:
@@ -98,10 +110,10 @@ class LowLevelController:
     ----------
     telemetry : shape (6,), updated by :meth:`step`: the references (rad/s) and
         the model's static gains (rad/s per V) and input gains b1 of the right
-        and left wheel, in the order of :attr:`telemetry_names`
+        and left wheel, laid out by :class:`LowTelemetry`
     """
 
-    telemetry_names = ("ref_r", "ref_l", "gain_r", "gain_l", "b1_r", "b1_l")
+    telemetry_names = tuple(m.name.lower() for m in LowTelemetry)
 
     def __init__(
         self,
@@ -190,5 +202,7 @@ class LowLevelController:
             v_l = sanitize_voltage(v_l, -vmax, vmax)
         mr, ml = right.model, left.model
         tel = self.telemetry
-        tel[0], tel[1], tel[2], tel[3], tel[4], tel[5] = ref_r[k], ref_l[k], mr.static_gain, ml.static_gain, mr.b1, ml.b1
+        tel[LowTelemetry.REF_R], tel[LowTelemetry.REF_L] = ref_r[k], ref_l[k]
+        tel[LowTelemetry.GAIN_R], tel[LowTelemetry.GAIN_L] = mr.static_gain, ml.static_gain
+        tel[LowTelemetry.B1_R], tel[LowTelemetry.B1_L] = mr.b1, ml.b1
         return v_r, v_l
