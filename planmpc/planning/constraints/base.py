@@ -37,7 +37,10 @@ check's ``violations``) and takes ``(problem, pieces)`` in its constructor
 
 Limits are per piece (the pieces are cut where the path's physics changes,
 :func:`~planmpc.planning.pieces.build_pieces`); a limit that should change
-elsewhere needs a cut there. For example, a speed limit on one section::
+elsewhere needs a cut there. The checker relies on it too: on a segment of
+constant speed it samples only the segment's ends and both sides of each
+piece boundary, so a ``usage`` that varied inside a piece would be seen
+only there. For example, a speed limit on one section::
 
     class SlowSection(SpeedCap):
         name = "slow_section"
