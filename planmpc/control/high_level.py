@@ -50,8 +50,6 @@ from .wheel_model import PoleDesign, WheelModel
 FloatArray = NDArray[np.float64]
 
 
-#: What the high level reads each period: encoders, IMU and (sometimes) the pose.
-Reading = ControllerReading
 
 
 class Telemetry(IntEnum):
@@ -191,7 +189,7 @@ class HighLevelController:
         self._wheel_s[1], _ = left.project(x - h * sn, y + h * c, self._wheel_s[1])
         return self._wheel_s[0], self._wheel_s[1]
 
-    def step(self, reading: Reading) -> tuple[float, float]:
+    def step(self, reading: ControllerReading) -> tuple[float, float]:
         """Voltages (V, right then left) for the next control period."""
         t = reading.t
         self._t = t
