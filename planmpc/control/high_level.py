@@ -50,8 +50,6 @@ from .wheel_model import PoleDesign, WheelModel
 FloatArray = NDArray[np.float64]
 
 
-
-
 class Telemetry(IntEnum):
     """The high level's telemetry columns (logged by the simulator as ``ctrl_<name>``)."""
 
