@@ -326,7 +326,7 @@ class RobotController:
             raise ValueError(f"period must be a positive number of seconds, got {period!r}")
         self.horizon: float = self.trajectory.duration + problem.sim.time_margin if horizon is None else float(horizon)
         self._impl = build_controller(controller, problem, self.trajectory, self.period, self.horizon, nmpc_mode=nmpc_mode)
-        names = tuple(getattr(self._impl, "telemetry_names", ()))
+        names = self._impl.telemetry_names
         self._ref = (names.index("ref_r"), names.index("ref_l")) if "ref_r" in names else None
 
     def step(self, reading: Reading) -> Command:
@@ -360,7 +360,7 @@ class RobotController:
     @property
     def mu_estimate(self) -> float | None:
         """The friction coefficient the controller believes is under the robot (``combined``; None otherwise)."""
-        value = getattr(self._impl, "mu_estimate", None)
+        value = self._impl.mu_estimate
         return None if value is None else float(value)
 
 

@@ -78,6 +78,7 @@ from typing import Any
 import casadi as ca
 import numpy as np
 
+from .. import motor_law, tyre_law
 from ..actuation import motor_current, motor_voltage, wheel_torque
 from ..problem import Limits
 from ..quasistatic import GRAVITY, body_contact_forces
@@ -139,15 +140,9 @@ def _point_rows(robot: Robot, x: Any, c: Any, zeta: Any, prm: Any, glob: Any) ->
     rows = [(fx**2 + fy**2) / (mu * n0) ** 2 - (n / n0) ** 2 for fx, fy, n, *_ in wheels]
     rows += [n / n0 for _, _, n, *_ in wheels]
     motor = robot.motor
-    torques = [
-        robot.wheel_radius * fx + robot.wheel_inertia * om_dot + motor.viscous_friction * om + motor.coulomb_friction * ca.tanh(om / 1e-2)
-        for fx, _, _, om, om_dot, *_ in wheels
-    ]
-    rows += [tau / motor.emf_constant_wheel / motor.current_max for tau in torques]
-    rows += [
-        (motor.emf_constant_wheel * om + motor.resistance * tau / motor.emf_constant_wheel) / motor.voltage_max
-        for tau, (_, _, _, om, *_) in zip(torques, wheels)
-    ]
+    torques = [motor_law.wheel_torque(robot, fx, om, om_dot, ca.tanh) for fx, _, _, om, om_dot, *_ in wheels]
+    rows += [motor_law.armature_current(motor, tau) / motor.current_max for tau in torques]
+    rows += [motor_law.terminal_voltage(motor, tau, om) / motor.voltage_max for tau, (_, _, _, om, *_) in zip(torques, wheels)]
     margin = 1.0 - kappa * e
     rows.append(u * ca.cos(chi) - w * ca.sin(chi) - glob[0] * margin)
     rows.append(margin)
@@ -155,11 +150,11 @@ def _point_rows(robot: Robot, x: Any, c: Any, zeta: Any, prm: Any, glob: Any) ->
     # lateral slip speed is bounded by the brush model's: (k/3) (n_i - |F_i| / mu) |w| <= V_i |fy_i|.
     rows.append(w + zeta * f.fy / mg)
     tyre = robot.tyre
-    inv_theta = 3.0 * mu / tyre.slip_stiffness
+    inv_theta = tyre_law.saturation_slip(mu, tyre.slip_stiffness)
     for fx, fy, n, _, _, share, rim in wheels:
         v_bound = (ca.sqrt(rim * rim + FORCE_EPS) + tyre.speed_floor) / (1.0 - inv_theta)
         force = ca.sqrt(fx * fx + fy * fy + FORCE_EPS)
-        rows.append(tyre.slip_stiffness / 3.0 * (n - force / mu) * zeta / mg - v_bound * share)
+        rows.append(tyre_law.theta(mu, tyre.slip_stiffness) * (mu * n - force) * zeta / mg - v_bound * share)
     reg = (du**2 + dw**2 + (dr * half) ** 2) / GRAVITY**2 + 1e-2 * (beta - 0.5) ** 2 + (1e-2 * zeta) ** 2
     return ca.vertcat(*rows), reg
 

@@ -5,8 +5,10 @@ A controller is complete when constructed and has one method,
 next control period, computed from a :class:`~planmpc.sim.sensors.SensorReading`.
 Commands must be finite and within the supply: every controller passes them
 through :func:`sanitize_voltage` (and the simulator checks again).
-Controllers may expose ``telemetry`` (a float array, updated by ``step``) with
-``telemetry_names``; the simulator logs it.
+Controllers expose ``telemetry`` (a float array, updated by ``step``) with
+``telemetry_names``; the simulator logs it. What else the simulator may ask
+(the friction estimate, the NMPC's statistics) :class:`Controller` declares
+with defaults; a controller subclasses it and overrides what it has.
 """
 
 from __future__ import annotations
@@ -27,12 +29,19 @@ FloatArray = NDArray[np.float64]
 
 @runtime_checkable
 class Controller(Protocol):
-    """A controller the simulator can run (``name``, ``telemetry`` and its names read-only)."""
+    """A controller the simulator can run.
 
-    @property
-    def name(self) -> str: ...
-    @property
-    def telemetry(self) -> FloatArray: ...
+    Subclass it: the members with a body are defaults the subclass inherits.
+
+    Attributes
+    ----------
+    name : the controller's name (a registry name, e.g. ``"combined"``)
+    telemetry : (len(telemetry_names),) float array the controller rewrites each ``step``; the simulator logs it
+    """
+
+    name: str
+    telemetry: FloatArray
+
     @property
     def telemetry_names(self) -> tuple[str, ...]: ...
 
@@ -44,6 +53,15 @@ class Controller(Protocol):
     def finished(self) -> bool:
         """True once the controller has nothing more to do (its reference has ended)."""
         ...
+
+    @property
+    def mu_estimate(self) -> float | None:
+        """The friction coefficient (-) the controller believes is under the robot; None (the default) if it estimates none."""
+        return None
+
+    def mpc_stats(self) -> MpcStats:
+        """The NMPC's solve statistics; all zero (the default) for a controller without one."""
+        return MpcStats()
 
 
 class SensorReadingLike(Protocol):

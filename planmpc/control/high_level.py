@@ -37,7 +37,7 @@ from ..planning.replan import Planner, replan
 from ..planning.trajectory import Trajectory
 from ..problem import Problem
 from .adaptive_pid import AdaptationSettings, AdaptiveWheelPid
-from .base import ControllerReading, DriverLimits, MpcStats, sanitize_voltage
+from .base import Controller, ControllerReading, DriverLimits, MpcStats, sanitize_voltage
 from .curve_hazard import HazardSettings, curve_hazard_surface
 from .estimator import BodyEstimator, EstimatorNoise
 from .friction_belief import FrictionBeliefLike
@@ -68,7 +68,7 @@ class Telemetry(IntEnum):
     MU_LEARNED = 12  # the slip evidence's mu where the robot is on it (-), NaN elsewhere
 
 
-class HighLevelController:
+class HighLevelController(Controller):
     """NMPC + adaptive wheel PIDs, with a friction belief (and slip detection when it learns).
 
     Parameters

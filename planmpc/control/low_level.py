@@ -33,7 +33,7 @@ from ..body import MassProperties
 from ..planning.trajectory import Trajectory
 from ..robot import Robot
 from .adaptive_pid import AdaptationSettings, AdaptiveWheelPid
-from .base import DriverLimits, SensorReadingLike, sanitize_voltage
+from .base import Controller, DriverLimits, SensorReadingLike, sanitize_voltage
 from .pid import WheelPid
 from .reference import PropsAlong, kinematic_speeds, shaped_references, slip_compensated_speeds
 from .wheel_model import PoleDesign, WheelModel
@@ -79,7 +79,7 @@ class LowLevelDesign:
     model_schedule: bool = False
 
 
-class LowLevelController:
+class LowLevelController(Controller):
     """Wheel-speed tracking of a planned trajectory, without position feedback.
 
     Parameters

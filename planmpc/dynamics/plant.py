@@ -14,11 +14,11 @@ from typing import TYPE_CHECKING
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from .. import motor_law
 from ..body import MassProperties
 from .compile import compiled
 from .integrator import period_function, substeps_for
 from .model import NX, NY, State
-from .motor import COULOMB_SPEED
 from .params import MASS_INDEX, MU_INDEX, PlantParams
 
 FloatArray = NDArray[np.float64]
@@ -56,7 +56,7 @@ def rolling_state(x: float, y: float, heading: float, speed: float, yaw_rate: fl
         (State.OMEGA_L, State.CURRENT_L, (speed - yaw_rate * half) / rw),
     ):
         state[omega_i] = w
-        state[current_i] = (motor.viscous_friction * w + motor.coulomb_friction * math.tanh(w / COULOMB_SPEED)) / motor.emf_constant_wheel
+        state[current_i] = motor_law.armature_current(motor, motor_law.friction_torque(w, motor.viscous_friction, motor.coulomb_friction, math.tanh))
     return state
 
 

@@ -51,7 +51,7 @@ from ..planning.result import VelocityPlan
 from ..problem import Problem
 from ..surface import SurfaceLookup
 from .patch_estimates import patch_estimates
-from .result import MpcStats, SimLog, SimResult, SimStatus
+from .result import SimLog, SimResult, SimStatus
 from .sensors import Sensors
 
 #: Friction use (|F| / mu N) at which a driven wheel counts as slipping ...
@@ -162,8 +162,8 @@ def simulate(
     next_event = 0
     ref = traj.at_time(np.arange(steps + 1) * period)
 
-    telemetry = getattr(ctrl, "telemetry", np.zeros(0))
-    tel_names = tuple(f"ctrl_{n}" for n in getattr(ctrl, "telemetry_names", ()))
+    telemetry = ctrl.telemetry
+    tel_names = tuple(f"ctrl_{n}" for n in ctrl.telemetry_names)
     log_state = np.zeros((steps + 1, NX))
     log_out = np.zeros((steps + 1, NY))
     extra_rows: list[float] = []
@@ -283,14 +283,13 @@ def simulate(
     err = log_extra[:, EXTRA_COLUMNS.index("error")]
     columns = (*EXTRA_COLUMNS, *STATE_NAMES, *OUTPUT_NAMES, *tel_names)
     data = np.concatenate([log_extra, log_state[:n], log_out[:n], log_tel[:n]], axis=1)
-    mpc = getattr(ctrl, "mpc_stats", None)
     sim_log = SimLog(columns, data)
     wheel_rms = None
     if "ctrl_ref_r" in columns:
         dr = sim_log["omega_r"] - sim_log["ctrl_ref_r"]
         dl = sim_log["omega_l"] - sim_log["ctrl_ref_l"]
         wheel_rms = float(np.sqrt(np.mean(0.5 * (dr * dr + dl * dl))))
-    mu_estimate = getattr(ctrl, "mu_estimate", None)
+    mu_estimate = ctrl.mu_estimate
     mu_patches = patch_estimates(problem, sim_log) if mu_estimate is not None else ()
     return SimResult(
         problem=problem.name,
@@ -307,7 +306,7 @@ def simulate(
         control_period=period,
         substeps=plant.substeps,
         log=sim_log,
-        mpc=mpc() if callable(mpc) else MpcStats(),
+        mpc=ctrl.mpc_stats(),
         mu_estimate=mu_estimate,
         mu_patches=mu_patches,
         wheel_error_rms=wheel_rms,
