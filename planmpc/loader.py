@@ -3,12 +3,14 @@
 Every key, its unit and its default are documented in docs/problem-format.md.
 Errors are :class:`~planmpc.errors.InputError` with the file, the dotted key
 and "expected ..., got ..."; unknown keys are errors with a did-you-mean hint.
-Bundled problems (``planmpc/problems/*.toml``) can be named without the path.
+Bundled problems (``problems/*.toml`` in the repository, installed as the
+package ``planmpc.problems``) can be named without the path.
 """
 
 from __future__ import annotations
 
 import difflib
+import importlib.resources
 import math
 from pathlib import Path as FilePath
 from typing import Any
@@ -31,8 +33,9 @@ from .robot import PRESETS, Motor, Robot, Tyre
 from .run_settings import LOAD_PICKUPS, SensorSettings, SimSettings
 from .surface import Patch, Surface
 
-#: Directory of the bundled problem files (shipped as package data).
-PROBLEMS_DIR = FilePath(__file__).parent / "problems"
+#: Directory of the bundled problem files: the package ``planmpc.problems`` (``problems/`` in the
+#: repository), installed as plain files (the package is never run from a zip).
+PROBLEMS_DIR = FilePath(str(importlib.resources.files("planmpc.problems")))
 
 #: The keys each table of a problem file may hold (unknown keys are reported first, with a did-you-mean).
 SCHEMA: dict[str, tuple[str, ...]] = {

@@ -379,7 +379,7 @@ def test_experiment_json_values(tmp_path, capsys):
     assert sorted(Path(f).name for f in out["files"]) == sorted(p.name for p in (tmp_path / "out").iterdir())
     assert json.loads((tmp_path / "out" / "metrics.json").read_text()) == {k: v for k, v in out.items() if k != "files"}
     report = (tmp_path / "out" / "report.md").read_text()
-    assert f"planmpc experiment {problem_file} --seed 2" in report and "/planmpc/problems/" not in report
+    assert f"planmpc experiment {problem_file} --seed 2" in report and str(PROBLEMS_DIR) not in report
 
 
 def test_the_report_names_a_bundled_problem_by_its_name(tmp_path):

@@ -9,7 +9,7 @@ its unit and its default are documented in docs/families.md; errors are
 :class:`~planmpc.errors.InputError` naming the file and the dotted key, and
 unknown keys get a did-you-mean hint, as in problem files.
 
-Bundled families (``planmpc/problems/families/*.toml``) can be named without
+Bundled families (``problems/families/*.toml``, installed with the package) can be named without
 the path.
 """
 

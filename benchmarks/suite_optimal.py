@@ -13,9 +13,10 @@ from __future__ import annotations
 
 from functools import partial
 
-from ..loader import bundled_problems, load_problem
-from ..planning.optimal import DEFAULT_GRID, OptimalSetup, plan_optimal
-from ..planning.result import PlanStatus
+from planmpc.loader import bundled_problems, load_problem
+from planmpc.planning.optimal import DEFAULT_GRID, OptimalSetup, plan_optimal
+from planmpc.planning.result import PlanStatus
+
 from .harness import BenchResult, compare, measure, progress
 
 #: The problem of the solver comparison: every arc icy, so the friction circles bind.

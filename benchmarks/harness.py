@@ -47,7 +47,7 @@ class BenchResult:
 
 def progress(message: str) -> None:
     """One progress line on stderr."""
-    from ..progress import note
+    from planmpc.progress import note
 
     note("bench", message)
 

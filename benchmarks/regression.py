@@ -26,7 +26,8 @@ from enum import Enum
 from pathlib import Path
 from typing import Any
 
-from ..errors import InputError
+from planmpc.errors import InputError
+
 from .harness import BenchResult
 
 #: Slowdown of a ratio beyond which an entry has regressed (judging noisy machines: a 3x slowdown fails, noise does not).

@@ -3,6 +3,9 @@
 Run them with ``planmpc bench [--quick] [--json]``. Each suite is a module of
 this package with a function ``run(quick: bool) -> list[BenchResult]``; the
 suites are listed in :data:`SUITES`. Speed goals live here, never in tests.
+This directory (``benchmarks/`` at the repository's top level) installs as the
+package ``planmpc.benchmarks``; ``baseline.json`` beside the suites is the
+ratios CI judges against.
 """
 
 from __future__ import annotations

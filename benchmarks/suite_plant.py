@@ -9,10 +9,11 @@ from __future__ import annotations
 
 from functools import partial
 
-from ..dynamics.params import PlantParams
-from ..dynamics.plant import Plant, rest_state
-from ..loader import load_problem
-from ..sim.simulator import simulate
+from planmpc.dynamics.params import PlantParams
+from planmpc.dynamics.plant import Plant, rest_state
+from planmpc.loader import load_problem
+from planmpc.sim.simulator import simulate
+
 from .harness import BenchResult, compare, measure, progress
 
 #: Problems of the whole-run entries.

@@ -6,8 +6,8 @@ import math
 
 import numpy as np
 
-from ..geometry import ArcSpec, LineSpec, SectionSpec, build_path
-from ..problem import PathSpec, Problem
+from planmpc.geometry import ArcSpec, LineSpec, SectionSpec, build_path
+from planmpc.problem import PathSpec, Problem
 
 
 def random_problem(n_sections: int, seed: int = 0) -> Problem:

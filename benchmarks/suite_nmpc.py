@@ -14,9 +14,10 @@ within 10 %). The full run also times the RTI with its other QP solvers
 
 from __future__ import annotations
 
-from ..control.nmpc.settings import NmpcSettings
-from ..loader import load_problem
-from ..sim.simulator import simulate
+from planmpc.control.nmpc.settings import NmpcSettings
+from planmpc.loader import load_problem
+from planmpc.sim.simulator import simulate
+
 from .harness import BenchResult, progress
 
 #: Problems of the suite (quick runs only the first).

@@ -10,9 +10,10 @@ from pathlib import Path
 
 import numpy as np
 
-from ..planning import plan_heuristic, two_pass
-from ..planning.bounds import problem_bounds
-from ..planning.ruckig_profile import ruckig_section_durations
+from planmpc.planning import plan_heuristic, two_pass
+from planmpc.planning.bounds import problem_bounds
+from planmpc.planning.ruckig_profile import ruckig_section_durations
+
 from .generate import problem_toml, random_problem
 from .harness import BenchResult, compare, measure, progress
 
