@@ -70,3 +70,14 @@ def test_rejects_non_finite_imu_samples():
     est = BodyEstimator((1.0, 2.0, 0.5), 0.01)
     e = est.update(Reading(0.01, float("nan"), 0.0, 0.0, None))
     assert math.isfinite(e.x) and e.heading == pytest.approx(0.5)
+
+
+def test_yaw_rate_derivative_follows_a_ramp_and_starts_at_zero():
+    from planmpc.control.estimator import YawRateDerivative
+
+    d = YawRateDerivative(0.01)
+    assert d.update(0.3) == 0.0  # no difference yet
+    values = [d.update(0.3 + 2.0 * 0.01 * k) for k in range(1, 200)]
+    assert values[0] == pytest.approx(YawRateDerivative.SMOOTHING * 2.0)
+    assert values[-1] == pytest.approx(2.0, rel=1e-9)
+    assert all(b >= a - 1e-12 for a, b in zip(values, values[1:]))  # a first-order approach, no overshoot

@@ -88,6 +88,37 @@ class BodyEstimate:
     std_v: float
 
 
+class YawRateDerivative:
+    """The gyro's derivative (rad/s^2): a finite difference, smoothed by a first-order filter.
+
+    ``value += SMOOTHING * ((r - r_prev) / period - value)`` each period: a
+    time constant of about ``period / SMOOTHING`` (50 ms at the default 10 ms), short
+    against a yaw transient, long enough to average the gyro's noise. The slip
+    detector and the friction belief each keep one (both need the body's yaw
+    acceleration for :func:`planmpc.quasistatic.body_contact_forces`).
+
+    Parameters
+    ----------
+    period
+        Control period (s).
+    """
+
+    #: Weight of the newest finite difference (-).
+    SMOOTHING = 0.2
+
+    def __init__(self, period: float) -> None:
+        self.period = period
+        self.value = 0.0
+        self._prev: float | None = None
+
+    def update(self, r: float) -> float:
+        """Take the yaw rate ``r`` (rad/s) of this period; returns the smoothed derivative (rad/s^2)."""
+        if self._prev is not None:
+            self.value += self.SMOOTHING * ((r - self._prev) / self.period - self.value)
+        self._prev = r
+        return self.value
+
+
 class BodyEstimator:
     """EKF of pose and body velocity from pose measurements and the IMU.
 

@@ -63,7 +63,7 @@ from ..body import MassProperties
 from ..quasistatic import body_contact_forces
 from ..robot import Robot
 from ..surface import Patch, Surface
-from .estimator import BodyEstimate
+from .estimator import BodyEstimate, YawRateDerivative
 
 FloatArray = NDArray[np.float64]
 
@@ -179,21 +179,6 @@ class SlipEvidence:
     s_grip: float | None = None
 
 
-class _YawRateDerivative:
-    """The gyro's derivative, smoothed (rad/s^2)."""
-
-    def __init__(self, period: float) -> None:
-        self.period = period
-        self.value = 0.0
-        self._prev: float | None = None
-
-    def update(self, r: float) -> float:
-        if self._prev is not None:
-            self.value += 0.2 * ((r - self._prev) / self.period - self.value)
-        self._prev = r
-        return self.value
-
-
 @dataclass
 class FrictionBelief:
     """The friction belief learned from slip and grip (the ``combined`` controller's).
@@ -218,7 +203,7 @@ class FrictionBelief:
     estimates: bool = True
     evidence: list[SlipEvidence] = field(default_factory=list)
     last_use: float = 0.0
-    _r_dot: _YawRateDerivative | None = None
+    _r_dot: YawRateDerivative | None = None
     _smooth: float | None = None
     _event_samples: int = 0
     _event_start: float = 0.0
@@ -230,7 +215,7 @@ class FrictionBelief:
     _grip_count: int = 0
 
     def __post_init__(self) -> None:
-        self._r_dot = _YawRateDerivative(self.period)
+        self._r_dot = YawRateDerivative(self.period)
 
     # -- evidence ------------------------------------------------------------
     def update(

@@ -60,7 +60,7 @@ from ..robot import Robot
 
 if TYPE_CHECKING:
     from ..problem import Problem
-from .estimator import BodyEstimate
+from .estimator import BodyEstimate, YawRateDerivative
 from .reference import brush_slip
 
 FloatArray = NDArray[np.float64]
@@ -185,18 +185,14 @@ class SlipDetector:
         self._hist: list[tuple[float, ...]] = []
         self._body_u = 0.0
         self._body_v = 0.0
-        self._prev_r: float | None = None
-        self._r_dot = 0.0
+        self._r_dot = YawRateDerivative(settings.period)
 
     def _compliance(self, est: BodyEstimate, props: MassProperties, mu: float) -> tuple[float, float, float]:
         """Slip velocities (m/s) the traction explains on a floor of friction ``mu``: right and left
         longitudinal (the brush model's inverse), and the lateral velocity of the axle."""
         s = self.settings
-        if self._prev_r is not None:
-            self._r_dot += 0.2 * ((est.r - self._prev_r) / s.period - self._r_dot)
-        self._prev_r = est.r
         # The IMU at the axle reads a_x = du/dt - v r: the axle point's forward acceleration is a_x + v r.
-        r, rd = est.r, self._r_dot
+        r, rd = est.r, self._r_dot.update(est.r)
         f = body_contact_forces(self.robot, props.mass, props.cog, props.yaw_inertia, est.u, r, est.ax + est.v * r, rd)
         n_r, n_l = max(f.n_r, 1.0), max(f.n_l, 1.0)
         half = 0.5 * self.robot.track
