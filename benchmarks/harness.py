@@ -107,6 +107,37 @@ def compare(
     ]
 
 
+def compare_to(
+    baseline_name: str,
+    baseline_fn: Callable[[], Any],
+    entries: list[tuple[str, Callable[[], Any], str]],
+    *,
+    runs: int,
+    warmup: int = 2,
+    baseline_note: str = "",
+) -> list[BenchResult]:
+    """Time several ``(name, fn, note)`` entries against one baseline, interleaved (B, A1, A2, ..., B, ...).
+
+    Returns [baseline entry, entries with their ratios to it].
+    """
+    for _ in range(warmup):
+        baseline_fn()
+        for _, fn, _ in entries:
+            fn()
+    base: list[float] = []
+    times: list[list[float]] = [[] for _ in entries]
+    for _ in range(runs):
+        base.extend(time_calls(baseline_fn, runs=1, warmup=0))
+        for k, (_, fn, _) in enumerate(entries):
+            times[k].extend(time_calls(fn, runs=1, warmup=0))
+    med_b, p95_b = _summary(base)
+    out = [BenchResult(baseline_name, med_b, p95_b, runs, note=baseline_note)]
+    for (name, _, note), t in zip(entries, times):
+        med, p95 = _summary(t)
+        out.append(BenchResult(name, med, p95, runs, baseline=baseline_name, ratio=med / med_b, note=note))
+    return out
+
+
 def format_table(results: list[BenchResult]) -> str:
     """A markdown table of the results."""
     lines = [

@@ -71,7 +71,11 @@ def test_combined_on_the_icy_arcs():
     comb, nmpc = simulate(problem, "combined", seed=0), simulate(problem, "nmpc", seed=0)
     assert comb.completed and comb.error_rms < 0.06 and comb.error_final < 0.05
     assert comb.error_max < 0.25 and comb.error_max < nmpc.error_max - 0.3
-    assert all(est.detected and abs(est.mu_learned - est.mu) < 0.2 * est.mu for est in comb.mu_patches)
+    # The belief it planned with on each patch (judged after detection); what the slip evidence taught where the
+    # robot was on it, where it taught anything there (evidence may lie just beside the robot's position).
+    assert all(est.detected and abs(est.mu_median - est.mu) < 0.2 * est.mu for est in comb.mu_patches), comb.mu_patches
+    assert all(abs(est.mu_learned - est.mu) < 0.2 * est.mu for est in comb.mu_patches if est.mu_learned is not None)
+    assert sum(est.mu_learned is not None for est in comb.mu_patches) >= 2
 
 
 def test_replanning_grid_grows_with_long_paths():

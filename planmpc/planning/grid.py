@@ -84,6 +84,10 @@ def build_grid(pieces: Pieces, n: int) -> Grid:
         count[np.argmax(share - count)] += 1
     while count.sum() > n:
         count[np.argmax(np.where(count > 1, count - share, -np.inf))] -= 1
-    nodes = [np.linspace(a, b, k + 1)[:-1] for a, b, k in zip(pieces.start, pieces.end, count)]
-    s = np.concatenate([*nodes, [pieces.end[-1]]])
-    return Grid(s=s, piece=np.repeat(np.arange(m), count))
+    # np.linspace(a, b, k + 1)[:-1] for every piece at once: i * ((b - a) / k) + a, as linspace computes it.
+    piece = np.repeat(np.arange(m), count)
+    first = np.concatenate([[0], np.cumsum(count)[:-1]])
+    i = np.arange(n) - first[piece]
+    step = (pieces.end - pieces.start) / count
+    s = np.concatenate([i * step[piece] + pieces.start[piece], [pieces.end[-1]]])
+    return Grid(s=s, piece=piece)

@@ -8,7 +8,8 @@ sections, both driven wheels' friction circles with the lateral force split
 between them (mu(s) from the surface and its patches, loads on board from
 the problem), and the motors' current and voltage. Two solvers share these
 constraint objects and must agree: ``fast`` (the default; backward and
-forward reachability passes in numpy, :mod:`.reachability`) and ``exact``
+forward reachability passes, :mod:`.reachability`, compiled from C where a
+compiler is available, :mod:`.passes_c`) and ``exact``
 (the convex program in b = v^2 solved by ipopt, :mod:`.optimal_exact`).
 
 Modelling choice: on a curve the speed stays at or below the cornering cap
@@ -38,7 +39,7 @@ from .constraints import AccelBox, Constraint, SpeedCap, build_constraints
 # solvers); they stay importable from here.
 from .grid import DEFAULT_GRID, INTERVALS_PER_PIECE, OPTIMAL_SOLVERS, Grid, OptimalSolver, auto_grid, build_grid  # noqa: F401
 from .pieces import Pieces, build_pieces
-from .reachability import GridProfile, solve_fast, standstill_check
+from .reachability import GridProfile, Passes, solve_fast, standstill_check
 from .result import PlanStatus, SectionTable, VelocityPlan
 from .trajectory import Trajectory
 
@@ -81,14 +82,14 @@ class OptimalSetup:
         constraints = build_constraints(problem, pieces) + tuple(make(problem, pieces) for make in extra_constraints)
         return OptimalSetup(problem, pieces, build_grid(pieces, n), constraints)
 
-    def solve(self, solver: OptimalSolver = "fast", exact_solver: ExactSolver | None = None) -> GridProfile:
-        """The grid profile by the chosen solver (``exact_solver``: the caller's, else the module's)."""
+    def solve(self, solver: OptimalSolver = "fast", exact_solver: ExactSolver | None = None, passes: Passes = "auto") -> GridProfile:
+        """The grid profile by the chosen solver (``exact_solver``: the caller's, else the module's; ``passes``: the fast solver's)."""
         b0, b1 = self.problem.v_start**2, self.problem.v_end**2
+        if solver == "fast":
+            return solve_fast(self.grid, self.constraints, b0, b1, passes)  # it checks standstill itself
         stuck = standstill_check(self.constraints)
         if stuck:
             return GridProfile(PlanStatus.INFEASIBLE, stuck)
-        if solver == "fast":
-            return solve_fast(self.grid, self.constraints, b0, b1)
         if solver == "exact":
             from .optimal_exact import DEFAULT_SOLVER
 
@@ -103,6 +104,7 @@ def plan_optimal(
     *,
     extra_constraints: Sequence[ConstraintFactory] = (),
     exact_solver: ExactSolver | None = None,
+    passes: Passes = "auto",
 ) -> VelocityPlan:
     """The traction-aware time-optimal profile of ``problem``.
 
@@ -126,6 +128,9 @@ def plan_optimal(
     exact_solver
         An :class:`~.optimal_exact.ExactSolver` the caller holds (its own options and cache of
         built programs); None: the module's.
+    passes
+        The fast solver's passes: ``"auto"`` (compiled where they can run, else numpy) or
+        ``"numpy"`` (the reference implementation); ``info["passes"]`` says which ran.
 
     Returns
     -------
@@ -137,10 +142,11 @@ def plan_optimal(
     """
     t0 = time.perf_counter()
     setup = OptimalSetup.build(problem, grid, extra_constraints)
-    result = setup.solve(solver, exact_solver)
+    result = setup.solve(solver, exact_solver, passes)
     info: dict[str, Any] = {
         "grid": setup.grid.n,
         "solver": solver,
+        "passes": result.passes or None,
         "pieces": len(setup.pieces),
         "iterations": dict(result.iterations),
         "build_ms": result.timing.get("build_ms", 0.0),
@@ -197,8 +203,12 @@ def section_table(setup: OptimalSetup, v: FloatArray) -> SectionTable:
         if isinstance(c, AccelBox):
             lo, hi = c.box()
             box = np.minimum(box, np.minimum(-lo, hi))
-    v_cap = np.sqrt(np.array([np.min(cap[sec_of_piece == i]) for i in range(n_sec)]))
-    a_limit = np.array([np.min(box[sec_of_piece == i]) for i in range(n_sec)])
+    # every section holds at least one piece: the per-section minima are finite where the caps are
+    b_cap = np.full(n_sec, np.inf)
+    np.minimum.at(b_cap, sec_of_piece, cap)
+    v_cap = np.sqrt(b_cap)
+    a_limit = np.full(n_sec, np.inf)
+    np.minimum.at(a_limit, sec_of_piece, box)
     ds = grid.ds
     a = (v[1:] ** 2 - v[:-1] ** 2) / (2.0 * ds)
     dt = 2.0 * ds / (v[:-1] + v[1:])

@@ -35,7 +35,6 @@ here:
 
 from __future__ import annotations
 
-from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
@@ -141,21 +140,6 @@ def breakpoints(problem: Problem) -> FloatArray:
     return s
 
 
-def _fit(f: Callable[[float, float], FloatArray], with_sqrt: bool) -> Affine:
-    """Coefficients of a quantity affine in (a, b[, sqrt b]) from evaluations at (v, a) points."""
-    q1 = f(1.0, 0.0)
-    q2 = f(2.0, 0.0)
-    if with_sqrt:
-        cb = 0.5 * (f(3.0, 0.0) - 2.0 * q2 + q1)  # q(v) = c0 + cv v + cb v^2 at a = 0
-        cv = (q2 - q1) - 3.0 * cb
-    else:
-        cb = (q2 - q1) / 3.0
-        cv = np.zeros_like(cb)
-    c0 = q1 - cb - cv
-    ca = f(1.0, 1.0) - q1
-    return Affine(*(np.asarray(c, dtype=float) for c in (c0, ca, cb, cv)))
-
-
 def build_pieces(problem: Problem) -> Pieces:
     """Cut ``problem``'s path into pieces and fit the affine models on each."""
     s = breakpoints(problem)
@@ -179,27 +163,32 @@ def build_pieces(problem: Problem) -> Pieces:
         sel = np.flatnonzero([q == p for q in props])
         k = kappa[sel]
 
-        def quantities(v: float, a: float, k: FloatArray = k, p: MassProperties = p) -> dict[str, FloatArray]:
-            f = wheel_forces(robot, p, v, a, k)
-            out = {name: np.broadcast_to(getattr(f, name), k.shape).astype(float) for name in FORCE_NAMES}
-            for side, fx, w, wd in (("r", f.fx_r, f.omega_r, f.omega_dot_r), ("l", f.fx_l, f.omega_l, f.omega_dot_l)):
-                tau = wheel_torque(robot, fx, w, wd)
-                out[f"i_{side}"] = np.broadcast_to(motor_current(robot.motor, tau), k.shape).astype(float)
-                out[f"u_{side}"] = np.broadcast_to(motor_voltage(robot.motor, tau, w), k.shape).astype(float)
-            return out
-
-        samples = {va: quantities(*va) for va in ((1.0, 0.0), (2.0, 0.0), (3.0, 0.0), (1.0, 1.0), (0.0, 0.0), (0.0, 1.0))}
-        for name in coeffs:
-
-            def quantity(v: float, a: float, name: str = name, samples: dict[tuple[float, float], dict[str, FloatArray]] = samples) -> FloatArray:
-                return samples[(v, a)][name]
-
-            fitted = _fit(quantity, with_sqrt=name not in FORCE_NAMES)
-            for slot, value in zip(coeffs[name], (fitted.c0, fitted.ca, fitted.cb, fitted.cv)):
-                slot[sel] = value
+        # Every (v, a) sample in one evaluation: rows of (samples, pieces) arrays (elementwise, so the
+        # same numbers as one evaluation per sample).
+        grid_va = ((1.0, 0.0), (2.0, 0.0), (3.0, 0.0), (1.0, 1.0), (0.0, 0.0), (0.0, 1.0))
+        v_s = np.array([v for v, _ in grid_va])[:, None]
+        a_s = np.array([a for _, a in grid_va])[:, None]
+        shape = (len(grid_va), len(k))
+        f = wheel_forces(robot, p, v_s, a_s, k[None, :])
+        table = {name: np.broadcast_to(getattr(f, name), shape).astype(float) for name in FORCE_NAMES}
+        for side, fx, w, wd in (("r", f.fx_r, f.omega_r, f.omega_dot_r), ("l", f.fx_l, f.omega_l, f.omega_dot_l)):
+            tau = wheel_torque(robot, fx, w, wd)
+            table[f"i_{side}"] = np.broadcast_to(motor_current(robot.motor, tau), shape).astype(float)
+            table[f"u_{side}"] = np.broadcast_to(motor_voltage(robot.motor, tau, w), shape).astype(float)
+        # The fits of :func:`_fit` for every quantity at once, rows of (quantities, pieces) arrays.
+        names = tuple(coeffs)
+        q = np.stack([table[name] for name in names])  # (quantities, samples, pieces)
+        q1, q2, q3, q11 = q[:, 0], q[:, 1], q[:, 2], q[:, 3]
+        with_sqrt = np.array([name not in FORCE_NAMES for name in names])[:, None]
+        cb = np.where(with_sqrt, 0.5 * (q3 - 2.0 * q2 + q1), (q2 - q1) / 3.0)
+        cv = np.where(with_sqrt, (q2 - q1) - 3.0 * cb, 0.0)
+        fitted = (q1 - cb - cv, q11 - q1, cb, cv)
+        for row, name in enumerate(names):
+            for slot, value in zip(coeffs[name], fitted):
+                slot[sel] = value[row]
         for name in FORCE_NAMES:
-            still[name][0][sel] = samples[(0.0, 0.0)][name]
-            still[name][1][sel] = samples[(0.0, 1.0)][name] - samples[(0.0, 0.0)][name]
+            still[name][0][sel] = table[name][4]  # (v, a) = (0, 0)
+            still[name][1][sel] = table[name][5] - table[name][4]  # (0, 1) - (0, 0)
     affine = {name: Affine(*c) for name, c in coeffs.items()}
     # Coulomb friction torque with the sign of each wheel's rolling direction.
     tau_c = [robot.motor.coulomb_friction * np.sign(g) for g in (gain_r, gain_l)]

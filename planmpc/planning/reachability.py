@@ -41,6 +41,8 @@ from __future__ import annotations
 
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
+from functools import cached_property
+from typing import Literal
 
 import numpy as np
 from numpy.typing import NDArray
@@ -66,6 +68,10 @@ _CAP_ROUNDS, _CAP_POINTS = 4, 33
 #: Largest slope factor of a linearised map (keeps products of factors finite).
 _P_MAX = 2.0
 
+#: Which passes run: ``"auto"`` the compiled ones (:mod:`.passes_c`) where they can, else numpy's;
+#: ``"numpy"`` always numpy's (the reference).
+Passes = Literal["auto", "numpy"]
+
 
 @dataclass(frozen=True)
 class GridProfile:
@@ -76,8 +82,11 @@ class GridProfile:
     status, message : OK, or INFEASIBLE / FAILED and why
     b : squared speeds at the nodes (m^2/s^2), shape (N + 1,) (empty unless OK)
     node_cap : highest admissible b at each node (m^2/s^2), shape (N + 1,)
-    iterations : Newton iterations of the backward and forward passes, or solver iterations
+    iterations : Newton iterations of the backward and forward passes (1 each for the compiled
+        passes: one sweep node by node), or solver iterations
     timing : solver-specific times (ms), e.g. the exact solver's program build
+    passes : the fast solver's passes that gave the result, ``"numpy"`` or ``"compiled"``
+        (``""`` for the exact solver)
     """
 
     status: PlanStatus
@@ -86,6 +95,7 @@ class GridProfile:
     node_cap: FloatArray = field(default_factory=lambda: np.zeros(0))
     iterations: dict[str, int] = field(default_factory=dict)
     timing: dict[str, float] = field(default_factory=dict)
+    passes: str = ""
 
 
 class IntervalModel:
@@ -105,19 +115,28 @@ class IntervalModel:
         self.constraints = tuple(constraints)
         self._simple = [c for c in self.constraints if not isinstance(c, PointConstraint)]
         self._points = [c for c in self.constraints if isinstance(c, PointConstraint)]
-        self.box = self._box()
         # Speed caps and acceleration boxes do not depend on b below their caps: their intersection is
         # the box and the lowest cap, per piece, computed once. Other simple limits are asked each time.
         n_pieces = len(self.constraints[0].pieces)
+        zeros, every = np.zeros(n_pieces), np.arange(n_pieces)
         self._box_cap = np.full(n_pieces, np.inf)
         self._accel_box = AccelInterval.unbounded((n_pieces,))
+        #: The acceleration bounds per piece of the constraints that do not depend on speed (at b = 0), shape (P,).
+        self.box = AccelInterval.unbounded((n_pieces,))
         for c in self._simple:
             if isinstance(c, SpeedCap):
-                self._box_cap = np.minimum(self._box_cap, c.b_cap())
-            elif isinstance(c, AccelBox):
-                self._accel_box = self._accel_box.intersect(c.interval(np.zeros(n_pieces), np.arange(n_pieces)))
+                cap = c.b_cap()
+                self._box_cap = np.minimum(self._box_cap, cap)
+                # SpeedCap.interval at b = 0, from the cap already computed
+                unbounded = AccelInterval.unbounded((n_pieces,))
+                none = cap < 0.0
+                iv = AccelInterval(np.where(none, np.inf, unbounded.lo), np.where(none, -np.inf, unbounded.hi), zeros, zeros)
+            else:
+                iv = c.interval(zeros, every)
+                if isinstance(c, AccelBox):
+                    self._accel_box = self._accel_box.intersect(iv)
+            self.box = self.box.intersect(iv)
         self._other_simple = [c for c in self._simple if not isinstance(c, (SpeedCap, AccelBox))]
-        self._binds = self._screen()
         piece = grid.piece
         n = grid.n
         change = np.concatenate([[True], piece[1:] != piece[:-1]])
@@ -174,8 +193,11 @@ class IntervalModel:
                 out = out.intersect(full)
         return out
 
-    def _screen(self) -> list[NDArray[np.bool_]]:
-        """Per point constraint, the pieces where it can bind inside the boxes and below the caps.
+    @cached_property
+    def _binds(self) -> list[NDArray[np.bool_]]:
+        """Per point constraint, the pieces where it can bind inside the boxes and below the caps (computed on first use).
+
+        The compiled passes do not need it.
 
         The screening of the exact program's rows
         (:meth:`~.constraints.PointConstraint.nlp_screen`), applied per piece:
@@ -183,18 +205,16 @@ class IntervalModel:
         evaluated.
         """
         n_pieces = len(self.constraints[0].pieces)
-        cap = np.full(n_pieces, np.inf)
-        for c in self.constraints:
-            cap = np.minimum(cap, c.b_cap())
-        return [c.nlp_screen(self.box.lo, self.box.hi, cap, np.arange(n_pieces))[0] for c in self._points]
+        return [c.nlp_screen(self.box.lo, self.box.hi, self._upper, np.arange(n_pieces))[0] for c in self._points]
 
-    def _box(self) -> AccelInterval:
-        """The acceleration bounds per piece of the constraints that do not depend on speed, shape (P,)."""
-        n_pieces = len(self.constraints[0].pieces)
-        box = AccelInterval.unbounded((n_pieces,))
-        for c in self._simple:
-            box = box.intersect(c.interval(np.zeros(n_pieces), np.arange(n_pieces)))
-        return box
+    @cached_property
+    def _upper(self) -> FloatArray:
+        """The lowest cap any constraint states on b (m^2/s^2) per piece, shape (P,)."""
+        cap = self._box_cap.copy()
+        for c in self.constraints:
+            if not isinstance(c, SpeedCap):
+                cap = np.minimum(cap, c.b_cap())
+        return cap
 
     def piece_caps(self) -> FloatArray:
         """Highest b (m^2/s^2) with an admissible acceleration, per piece, shape (P,).
@@ -204,9 +224,7 @@ class IntervalModel:
         are convex and contain standing still).
         """
         n_pieces = len(self.constraints[0].pieces)
-        upper = np.full(n_pieces, np.inf)
-        for c in self.constraints:
-            upper = np.minimum(upper, c.b_cap())
+        upper = self._upper.copy()
         pieces = np.arange(n_pieces)
         finite = np.isfinite(upper)
         if not np.all(finite):
@@ -391,7 +409,7 @@ def standstill_check(constraints: Sequence[Constraint]) -> str:
     return ""
 
 
-def solve_fast(grid: Grid, constraints: Sequence[Constraint], b_start: float, b_end: float) -> GridProfile:
+def solve_fast(grid: Grid, constraints: Sequence[Constraint], b_start: float, b_end: float, passes: Passes = "auto") -> GridProfile:
     """The time-optimal b at the grid nodes by the backward and forward passes.
 
     Parameters
@@ -402,9 +420,31 @@ def solve_fast(grid: Grid, constraints: Sequence[Constraint], b_start: float, b_
         Every limit (:func:`~planmpc.planning.constraints.build_constraints`).
     b_start, b_end
         Squared speeds at the start and the end (m^2/s^2).
+    passes
+        ``"auto"``: the compiled passes (:mod:`.passes_c`) where they can run, else
+        numpy's; ``"numpy"``: numpy's.
+
+    A piece that admits no acceleration even at standstill under some limit
+    (:func:`standstill_check`) makes the result INFEASIBLE, with the reason.
     """
     model = IntervalModel(grid, constraints)
-    piece_cap = model.piece_caps()
+    compiled = None
+    if passes == "auto":
+        from .passes_c import compiled_model
+
+        compiled = compiled_model(model)
+    piece_cap = None
+    if compiled is not None:
+        stuck_at, caps = compiled.prepare()
+        if stuck_at == -1:
+            piece_cap = caps
+        elif stuck_at >= 0:
+            compiled = None  # the numpy checks below word the reason
+    if piece_cap is None:
+        stuck = standstill_check(constraints)
+        if stuck:
+            return GridProfile(PlanStatus.INFEASIBLE, stuck)
+        piece_cap = model.piece_caps()
     cap_int = piece_cap[grid.piece]
     node_cap = np.minimum(np.concatenate([cap_int, [np.inf]]), np.concatenate([[np.inf], cap_int]))
     ds2 = 2.0 * grid.ds
@@ -423,6 +463,11 @@ def solve_fast(grid: Grid, constraints: Sequence[Constraint], b_start: float, b_
         )
     b_start = min(b_start, float(node_cap[0]))
     b_end = min(b_end, float(node_cap[-1]))
+    if compiled is not None:
+        done = compiled.passes(node_cap, b_start, b_end)
+        if done.status == 0:
+            iterations = {"backward": 1, "forward": 1, "evaluations": done.evaluations}
+            return GridProfile(PlanStatus.OK, "", done.b, node_cap, iterations, passes="compiled")
     # Newton's method on the passes converges fastest from a profile near the answer: start from
     # a gentle one (linearising at the caps, where the friction ends are steep, stalls it).
     gentle = 0.5 * max(float(np.min(np.minimum(-model.box.lo, model.box.hi))), 1e-3)
@@ -508,7 +553,7 @@ def solve_fast(grid: Grid, constraints: Sequence[Constraint], b_start: float, b_
             node_cap=node_cap,
             iterations=iterations,
         )
-    return GridProfile(PlanStatus.OK, "", y, node_cap, iterations)
+    return GridProfile(PlanStatus.OK, "", y, node_cap, iterations, passes="numpy")
 
 
 def interval_excess(model: IntervalModel, b: FloatArray, evaluator: _Evaluator | None = None) -> float:

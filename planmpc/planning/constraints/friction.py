@@ -252,8 +252,17 @@ class FrictionCircles(PointConstraint):
         a = +-margin; the cap is the smaller end. The margin,
         :data:`CORNER_MARGIN` mu g, keeps the set's highest point (where
         A(b) shrinks to one acceleration and its ends have infinite slopes)
-        strictly above the cap.
+        strictly above the cap. Computed in C (:mod:`planmpc.planning.passes_c`)
+        where the library is available, else by :meth:`_cornering_caps_numpy`
+        (the reference; they agree to the searches' tolerance).
         """
+        from ..passes_c import cornering_caps
+
+        caps = cornering_caps(self.z0, self.za, self.zb, self.lateral, self.pieces.mu * GRAVITY, self.pieces.kappa, CORNER_MARGIN)
+        return caps if caps is not None else self._cornering_caps_numpy()
+
+    def _cornering_caps_numpy(self) -> FloatArray:
+        """:meth:`_cornering_caps` in numpy."""
         cap = np.full(len(self.pieces), np.inf)
         lat = np.flatnonzero(self.lateral)
         if len(lat) == 0:
