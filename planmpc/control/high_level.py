@@ -172,7 +172,7 @@ class HighLevelController(Controller):
 
     def mpc_stats(self) -> MpcStats:
         """The NMPC's solve statistics for the simulation result."""
-        return MpcStats(**self.tracker.stats.summary())
+        return self.tracker.stats.summary()
 
     @property
     def finished(self) -> bool:

@@ -30,7 +30,6 @@ from __future__ import annotations
 import math
 from collections.abc import Callable
 from dataclasses import dataclass, field
-from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
@@ -41,6 +40,7 @@ from ...path_projection import PathTracker
 from ...planning.trajectory import Trajectory
 from ...problem import Problem
 from ...quasistatic import GRAVITY, body_contact_forces
+from ..base import MpcStats
 from ..estimator import BodyEstimate
 from .converged import IpoptSolver, OptiBaseline
 from .horizon import path_window, speed_preference
@@ -146,17 +146,17 @@ class TrackerStats:
     resyncs: int = 0
     solve_ms: list[float] = field(default_factory=list)
 
-    def summary(self) -> dict[str, Any]:
-        """``solves``, ``median_ms``, ``p95_ms``, ``max_ms``, ``failures``, ``fallbacks``."""
+    def summary(self) -> MpcStats:
+        """The record a simulation result carries (solve times summarised in ms)."""
         ms = np.asarray(self.solve_ms) if self.solve_ms else np.zeros(1)
-        return {
-            "solves": self.solves,
-            "median_ms": float(np.median(ms)),
-            "p95_ms": float(np.percentile(ms, 95)),
-            "max_ms": float(np.max(ms)),
-            "failures": self.failures,
-            "fallbacks": self.fallbacks,
-        }
+        return MpcStats(
+            solves=self.solves,
+            median_ms=float(np.median(ms)),
+            p95_ms=float(np.percentile(ms, 95)),
+            max_ms=float(np.max(ms)),
+            failures=self.failures,
+            fallbacks=self.fallbacks,
+        )
 
 
 class NmpcTracker:
