@@ -36,6 +36,23 @@ Model and assumptions
   the two wheels is not (rigid axle). At the friction limit both tyres
   saturate, so the traction limit is that *some* split keeps both wheels in
   their friction circles (:func:`friction_use`).
+
+Sharing the lateral force
+-------------------------
+Where a model needs each wheel's lateral force, it says which of three rules
+it takes; all three live here:
+
+- *any split* (:func:`friction_use`, the planners' friction circles, the
+  clairvoyant bound): the traction limit, since the best split is available
+  to a rigid axle at saturation;
+- *by load* (:func:`lateral_share_by_load`): ``F_y,r = F_y N_r / (N_r + N_l)``,
+  both tyres at the same fraction of their friction; smooth and cheap, for
+  the slip detector's compliance model and the NMPC's regulariser of its
+  split variable;
+- *equal sideslip* (:func:`lateral_share_equal_sideslip`): the split at
+  which both brush tyres slide sideways at the same speed, which is what a
+  rigid axle below saturation does; needs the tyre law, for the
+  slip-compensated wheel references.
 """
 
 from __future__ import annotations
@@ -49,6 +66,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from .body import MassProperties
 from .robot import Robot
+from .tyre_law import slip_for_force
 
 FloatArray = NDArray[np.float64]
 
@@ -177,6 +195,51 @@ def wheel_forces(
     return body_contact_forces(
         robot, props.mass, props.cog, props.yaw_inertia, v, v * kappa, a, a * kappa + v * v * dkappa
     )
+
+
+def lateral_share_by_load(fy: Any, n_r: Any, n_l: Any, maximum: Callable[[Any, Any], Any] = np.maximum, floor: float = 1.0) -> Any:
+    """The right wheel's lateral force (N) when ``fy`` (N) is shared in proportion to the normal loads (N).
+
+    ``fy n_r / max(n_r + n_l, floor)``, numpy or CasADi alike (``maximum``:
+    ``casadi.fmax`` for symbols); the left wheel carries the rest.
+    """
+    return fy * n_r / maximum(n_r + n_l, floor)
+
+
+def lateral_share_equal_sideslip(
+    fx_r: FloatArray,
+    fx_l: FloatArray,
+    fy: FloatArray,
+    n_r: FloatArray,
+    n_l: FloatArray,
+    speed_r: FloatArray,
+    speed_l: FloatArray,
+    mu: float,
+    slip_stiffness: float,
+    use_cap: float,
+) -> FloatArray:
+    """The right wheel's share (-) of ``fy`` at which both brush tyres slide sideways equally fast, numpy.
+
+    Forces and loads in N, the wheels' contact speeds ``speed_r``, ``speed_l``
+    (m/s) (the lateral slip velocity is the lateral slip times it), all of one
+    shape; tyre friction use capped at ``use_cap`` (:func:`planmpc.tyre_law.slip_for_force`).
+    Bisection to 2.4e-4 of the lateral force; 0.5 where there is no lateral force.
+    """
+    lam = np.full(np.shape(fy), 0.5)
+    turning = np.flatnonzero(np.abs(fy) > 1e-9)  # the split matters only where there is a lateral force
+    if turning.size:
+        fyt, sign = fy[turning], np.where(fy[turning] >= 0, 1.0, -1.0)
+        fxr, fxl, nr, nl = fx_r[turning], fx_l[turning], n_r[turning], n_l[turning]
+        vr, vl = speed_r[turning], speed_l[turning]
+        lo, hi = np.zeros(turning.size), np.ones(turning.size)
+        for _ in range(12):
+            mid = 0.5 * (lo + hi)
+            _, syr = slip_for_force(fxr, mid * fyt, nr, mu, slip_stiffness, use_cap)
+            _, syl = slip_for_force(fxl, (1.0 - mid) * fyt, nl, mu, slip_stiffness, use_cap)
+            more = sign * (syr * vr - syl * vl) < 0
+            lo, hi = np.where(more, mid, lo), np.where(more, hi, mid)
+        lam[turning] = 0.5 * (lo + hi)
+    return lam
 
 
 def friction_use(forces: WheelForces, mu: ArrayLike) -> FloatArray:

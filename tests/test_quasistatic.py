@@ -249,3 +249,25 @@ def test_sliding_axle_newton_euler_by_finite_differences(u, w, r, du, dw, dr, lo
     assert float(f.n_r + f.n_l + f.n_c) == pytest.approx(m * GRAVITY)
     assert float(robot.wheelbase * f.n_c) == pytest.approx(m * (GRAVITY * xg - acc[0] * h), abs=1e-4 * m)
     assert float(half * (f.n_l - f.n_r)) == pytest.approx(m * (GRAVITY * yg - acc[1] * h), abs=1e-4 * m)
+
+
+def test_the_two_lateral_split_rules_agree_where_the_brush_tyre_is_linear():
+    from planmpc.quasistatic import lateral_share_by_load, lateral_share_equal_sideslip
+    from planmpc.tyre_law import slip_for_force
+
+    rng = np.random.default_rng(3)
+    n_r, n_l = rng.uniform(100.0, 300.0, 50), rng.uniform(100.0, 300.0, 50)
+    fy = rng.uniform(-1.0, 1.0, 50) * 0.01 * (n_r + n_l)  # 1% of the friction: the linear range
+    fx = np.zeros(50)
+    speed = np.full(50, 1.5)
+    by_load = lateral_share_by_load(fy, n_r, n_l)
+    assert np.allclose(by_load / n_r, (fy - by_load) / n_l)  # the same fraction of each wheel's load
+    lam = lateral_share_equal_sideslip(fx, fx, fy, n_r, n_l, speed, speed, 0.8, 15.0, 0.98)
+    assert np.allclose(lam * fy, by_load, atol=3e-4 * np.abs(fy).max())  # equal speeds, linear tyres: the same split
+    # away from the linear range the rule is what it says: equal sideways slip speeds
+    fy_big = 0.6 * 0.8 * (n_r + n_l) * np.sign(fy)
+    speed_l = np.full(50, 1.2)
+    lam = lateral_share_equal_sideslip(fx, fx, fy_big, n_r, n_l, speed, speed_l, 0.8, 15.0, 0.98)
+    _, s_r = slip_for_force(fx, lam * fy_big, n_r, 0.8, 15.0, 0.98)
+    _, s_l = slip_for_force(fx, (1.0 - lam) * fy_big, n_l, 0.8, 15.0, 0.98)
+    assert np.allclose(s_r * speed, s_l * speed_l, rtol=0.02, atol=1e-4)

@@ -39,7 +39,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from ..body import MassProperties
 from ..planning.trajectory import Trajectory, TrajectorySample
-from ..quasistatic import body_contact_forces, wheel_forces
+from ..quasistatic import body_contact_forces, lateral_share_equal_sideslip, wheel_forces
 from ..robot import Robot
 from ..tyre_law import rim_speed, slip_for_force
 
@@ -99,20 +99,7 @@ def slip_compensated_speeds(robot: Robot, props: MassProperties, mu: float, prop
         uw = (v + r * half, v - r * half)
         vref = (np.sqrt(uw[0] ** 2 + floor**2), np.sqrt(uw[1] ** 2 + floor**2))
         fy = f.fy
-        lam = np.full(v.shape, 0.5)
-        turning = np.flatnonzero(np.abs(fy) > 1e-9)  # the split matters only where there is a lateral force
-        if turning.size:
-            fyt, sign = fy[turning], np.where(fy[turning] >= 0, 1.0, -1.0)
-            fxr, fxl, nr, nl = f.fx_r[turning], f.fx_l[turning], f.n_r[turning], f.n_l[turning]
-            vr, vl = vref[0][turning], vref[1][turning]
-            lo, hi = np.zeros(turning.size), np.ones(turning.size)
-            for _ in range(12):  # bisection on the right wheel's share, to 2.4e-4 of the lateral force
-                mid = 0.5 * (lo + hi)
-                _, syr = brush_slip(fxr, mid * fyt, nr, mu, k)
-                _, syl = brush_slip(fxl, (1.0 - mid) * fyt, nl, mu, k)
-                more = sign * (syr * vr - syl * vl) < 0
-                lo, hi = np.where(more, mid, lo), np.where(more, hi, mid)
-            lam[turning] = 0.5 * (lo + hi)
+        lam = lateral_share_equal_sideslip(f.fx_r, f.fx_l, fy, f.n_r, f.n_l, vref[0], vref[1], mu, k, USE_CAP)
         sxr, syr = brush_slip(f.fx_r, lam * fy, f.n_r, mu, k)
         sxl, _ = brush_slip(f.fx_l, (1.0 - lam) * fy, f.n_l, mu, k)
         # The axle slides sideways at v_lat = -s_y V_ref: lead the heading by the sideslip angle so that

@@ -55,7 +55,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ..body import MassProperties
-from ..quasistatic import body_contact_forces
+from ..quasistatic import body_contact_forces, lateral_share_by_load
 from ..robot import Robot
 
 if TYPE_CHECKING:
@@ -196,7 +196,7 @@ class SlipDetector:
         f = body_contact_forces(self.robot, props.mass, props.cog, props.yaw_inertia, est.u, r, est.ax + est.v * r, rd)
         n_r, n_l = max(f.n_r, 1.0), max(f.n_l, 1.0)
         half = 0.5 * self.robot.track
-        fy_r = f.fy * n_r / (n_r + n_l)
+        fy_r = lateral_share_by_load(f.fy, n_r, n_l, max)  # n_r, n_l >= 1: the floor never applies
         sxr, syr = brush_slip(f.fx_r, fy_r, n_r, mu, s.slip_stiffness)
         sxl, _ = brush_slip(f.fx_l, f.fy - fy_r, n_l, mu, s.slip_stiffness)
         ur, ul = abs(est.u + r * half), abs(est.u - r * half)

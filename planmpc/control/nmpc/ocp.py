@@ -78,7 +78,7 @@ from numpy.typing import NDArray
 
 from ... import motor_law, tyre_law
 from ...problem import Limits
-from ...quasistatic import GRAVITY, body_contact_forces
+from ...quasistatic import GRAVITY, body_contact_forces, lateral_share_by_load
 from ...robot import Robot
 from .layout import Layout
 from .settings import NmpcSettings
@@ -250,7 +250,7 @@ class Ocp:
                 break
             u = U[k]
             f = body_contact_forces(robot, mp[0], (mp[1], mp[2], mp[3]), mp[4], x[3], x[4], u[0], u[1], sqrt=ca.sqrt, maximum=ca.fmax)
-            equal_use = f.fy * f.n_r / ca.fmax(f.n_r + f.n_l, 1.0) / (mp[0] * GRAVITY)
+            equal_use = lateral_share_by_load(f.fy, f.n_r, f.n_l, ca.fmax) / (mp[0] * GRAVITY)
             res += [
                 np.sqrt(s.r_a) * (u[0] - P["a_pref"][k]),
                 np.sqrt(s.r_alpha) * (u[1] - P["alpha_pref"][k]),
