@@ -26,8 +26,9 @@ import numpy as np
 from planmpc.loader import bundled_problems, load_problem
 from planmpc.planning import passes_c
 from planmpc.planning.constraints.friction import CORNER_MARGIN
+from planmpc.planning.grid import OptimalSolver
 from planmpc.planning.optimal import DEFAULT_GRID, OptimalSetup, plan_optimal
-from planmpc.planning.reachability import IntervalModel
+from planmpc.planning.reachability import GridProfile, IntervalModel, Passes, solve_fast
 from planmpc.planning.result import PlanStatus
 from planmpc.quasistatic import GRAVITY
 
@@ -37,18 +38,16 @@ from .harness import BenchResult, compare, compare_to, measure, progress
 PROBLEM = "icy-arcs"
 
 
-def _solved(setup: OptimalSetup, solver: str) -> object:
-    res = setup.solve(solver)  # type: ignore[arg-type]
+def _solved(setup: OptimalSetup, solver: OptimalSolver) -> GridProfile:
+    res = setup.solve(solver)
     if res.status is not PlanStatus.OK:
         raise RuntimeError(f"{solver} solve failed: {res.message}")
     return res
 
 
-def _fast(setup: OptimalSetup, passes: str) -> object:
+def _fast(setup: OptimalSetup, passes: Passes) -> GridProfile:
     b0, b1 = setup.problem.v_start**2, setup.problem.v_end**2
-    from planmpc.planning.reachability import solve_fast
-
-    res = solve_fast(setup.grid, setup.constraints, b0, b1, passes=passes)  # type: ignore[arg-type]
+    res = solve_fast(setup.grid, setup.constraints, b0, b1, passes=passes)
     if res.status is not PlanStatus.OK or res.passes != ("compiled" if passes == "auto" else "numpy"):
         raise RuntimeError(f"fast solve ({passes}) failed or ran other passes: {res.message or res.passes}")
     return res
@@ -106,7 +105,7 @@ def run(quick: bool) -> list[BenchResult]:
     for n in (100, 500, 2000):
         setup = OptimalSetup.build(problem, n)
         progress(f"optimal exact vs fast, {PROBLEM}, N = {n}")
-        build = _solved(setup, "exact").timing["build_ms"]  # type: ignore[attr-defined]
+        build = _solved(setup, "exact").timing["build_ms"]
         runs = (3 if n == 2000 else 5) if quick else (10 if n == 2000 else 20)
         results.extend(
             compare(
