@@ -15,8 +15,8 @@ from .base import AccelBox, DenseState, FloatArray, SpeedCap
 def _inverse_abs(x: FloatArray) -> FloatArray:
     """1 / |x|, inf where x = 0."""
     x = np.abs(np.asarray(x, dtype=float))
-    with np.errstate(divide="ignore"):
-        return np.where(x > 0, 1.0 / np.where(x > 0, x, 1.0), np.inf)
+    # A safe denominator rather than np.errstate, whose context costs more than this arithmetic.
+    return np.where(x > 0, 1.0 / np.where(x > 0, x, 1.0), np.inf)
 
 
 class SpeedLimit(SpeedCap):
