@@ -13,6 +13,7 @@ near themselves (loops).
 from __future__ import annotations
 
 import math
+from bisect import bisect_left, bisect_right
 from dataclasses import dataclass
 
 from .geometry import Path
@@ -52,6 +53,9 @@ class PathTracker:
             _Section(float(s0), float(ln), sec.start.x, sec.start.y, float(h0), float(k), math.cos(h0), math.sin(h0))
             for sec, s0, ln, h0, k in zip(path.sections, path.boundaries[:-1], path.section_lengths, path._h0, path.curvatures)
         ]
+        # Section starts and ends, both increasing: the sections overlapping a window are a run of them.
+        self._starts = [sec.s0 for sec in self._sections]
+        self._ends = [sec.s0 + sec.length for sec in self._sections]
 
     def project(self, x: float, y: float, s_hint: float) -> tuple[float, float]:
         """(s, lateral): arc length (m) of the nearest path point in the window and the signed offset (m, + left)."""
@@ -61,9 +65,10 @@ class PathTracker:
             lo = hi = min(max(s_hint, 0.0), self.length)
         best_d2 = math.inf
         best = (lo, 0.0)
-        for sec in self._sections:
-            if lo > sec.s0 + sec.length or hi < sec.s0:
-                continue
+        # The sections with end >= lo and start <= hi, in order (the ones the window overlaps).
+        first = bisect_left(self._ends, lo)
+        last = bisect_right(self._starts, hi)
+        for sec in self._sections[first:last]:
             a = max(lo - sec.s0, 0.0)
             b = min(hi - sec.s0, sec.length)
             dx, dy = x - sec.x0, y - sec.y0

@@ -101,10 +101,12 @@ def test_emit_writes_problem_files(tmp_path):
         (["sweep", "paper-fig4", "--emit", "x"], "--emit writes the scenarios of families"),
     ],
 )
-def test_bad_input_is_one_line_and_exit_2(argv, fragment, capsys, tmp_path):
+def test_bad_input_is_one_line_and_exit_2(argv, fragment, capsys, tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)  # relative outputs ("x") land here
     assert main([*argv, "--out", str(tmp_path / "o")]) == 2
     err = capsys.readouterr().err.strip()
     assert fragment in err and len(err.splitlines()) == 1
+    assert list(tmp_path.iterdir()) == []  # nothing made on bad input
 
 
 def test_the_results_lines_have_exactly_the_documented_keys(small_sweep):

@@ -80,18 +80,21 @@ def _interrupt_on_sigterm() -> None:
 
 
 def _emit(args: argparse.Namespace, picked: tuple[int, int] | None) -> int:
+    from pathlib import Path
+
     from ..errors import InputError
     from ..files import ensure_directory
     from ..scenarios import bundled_families, emit, load_family
 
-    directory = ensure_directory(args.emit)
-    written = []
+    # Every source read (and judged) before the directory is made: bad input leaves nothing behind.
+    families = []
     for name in args.source:
-        from pathlib import Path
-
         if name not in bundled_families() and not Path(name).is_file():
             raise InputError("--emit writes the scenarios of families: expected a bundled family or a family file", file=name)
-        family = load_family(name)
+        families.append(load_family(name))
+    directory = ensure_directory(args.emit)
+    written = []
+    for family in families:
         lo, hi = picked or (0, family.count)
         written += emit(family, range(lo, hi), directory)
     print(f"wrote {len(written)} problem files to {directory}/", file=sys.stderr)

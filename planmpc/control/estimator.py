@@ -150,6 +150,7 @@ class BodyEstimator:
         self._r = np.diag([noise.pose**2, noise.pose**2, noise.heading**2])
         self._h = np.zeros((3, 5))
         self._h[0, 0] = self._h[1, 1] = self._h[2, 2] = 1.0
+        self._eye = np.eye(5)  # built once: np.eye costs more than this filter's arithmetic
         self.last = self._estimate(0.0, 0.0, 0.0)
 
     def _estimate(self, r: float, ax: float, ay: float) -> BodyEstimate:
@@ -170,7 +171,7 @@ class BodyEstimator:
         self.state = np.array(
             [X + (u * c - v * s) * T, Y + (u * s + v * c) * T, th + r * T, u + (ax + v * r) * T, v + (ay - u * r) * T]
         )
-        F = np.eye(5)
+        F = self._eye.copy()
         F[0, 2], F[0, 3], F[0, 4] = (-u * s - v * c) * T, c * T, -s * T
         F[1, 2], F[1, 3], F[1, 4] = (u * c - v * s) * T, s * T, c * T
         F[3, 4] = r * T
@@ -183,7 +184,7 @@ class BodyEstimator:
             S = self._h @ self.cov @ self._h.T + self._r
             K = self.cov @ self._h.T @ np.linalg.inv(S)
             self.state = self.state + K @ innov
-            self.cov = (np.eye(5) - K @ self._h) @ self.cov
+            self.cov = (self._eye - K @ self._h) @ self.cov
             self.cov = 0.5 * (self.cov + self.cov.T)
         self.last = self._estimate(r, ax, ay)
         return self.last
