@@ -24,7 +24,7 @@ FloatArray = NDArray[np.float64]
 
 
 def wheel_torque(robot: Robot, fx: ArrayLike, omega: ArrayLike, omega_dot: ArrayLike) -> FloatArray:
-    """Torque (N m) the motor must deliver at the wheel axis.
+    """Torque (N m) the motor must deliver at the wheel axis: :func:`planmpc.motor_law.wheel_torque` on arrays.
 
     Parameters
     ----------
@@ -37,12 +37,12 @@ def wheel_torque(robot: Robot, fx: ArrayLike, omega: ArrayLike, omega_dot: Array
 
 
 def motor_current(motor: Motor, torque: ArrayLike) -> FloatArray:
-    """Armature current (A) for a wheel-axis torque (N m)."""
+    """Armature current (A) for a wheel-axis torque (N m): :func:`planmpc.motor_law.armature_current` on arrays."""
     return motor_law.armature_current(motor, np.asarray(torque, dtype=float))
 
 
 def motor_voltage(motor: Motor, torque: ArrayLike, omega: ArrayLike) -> FloatArray:
-    """Steady-state terminal voltage (V) for a wheel-axis torque (N m) at wheel speed (rad/s)."""
+    """Steady-state terminal voltage (V) at wheel speed (rad/s): :func:`planmpc.motor_law.terminal_voltage` on arrays."""
     return motor_law.terminal_voltage(motor, np.asarray(torque, dtype=float), np.asarray(omega, dtype=float))
 
 
