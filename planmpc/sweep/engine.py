@@ -62,8 +62,10 @@ class Engine(Protocol):
 
 def _init_worker() -> None:
     from ..dynamics import compile as compile_cache
+    from ..planning import passes_c
 
     compile_cache.on_compile = None  # the main process says it once
+    passes_c.on_compile = None
 
 
 class ProcessEngine:

@@ -2,7 +2,8 @@
 
 Workers that start with an empty compile cache would each compile the plant and
 the NMPC's linearisation themselves (about 10 s each, at the same time); done
-once here, they find the libraries in the cache (:mod:`planmpc.dynamics.compile`).
+once here, they find the libraries in the cache (:mod:`planmpc.dynamics.compile`; the planner's
+passes, :mod:`planmpc.planning.passes_c`, likewise).
 A remote Dask cluster's workers compile on their first task instead (their
 cache is theirs); the cache's atomic writes make that safe.
 """
@@ -18,9 +19,15 @@ NMPC_CONTROLLERS = ("nmpc", "combined")
 
 
 def compile_models(scenarios: Sequence[ScenarioRef], controllers: Sequence[str]) -> None:
-    """Build (and so compile and cache) the plant and NMPC functions of every distinct robot among ``scenarios``."""
+    """Build (and so compile and cache) the plant and NMPC functions of every distinct robot among ``scenarios``.
+
+    Also the optimal planner's compiled passes (every controller plans).
+    """
     from ..dynamics.params import PlantParams
     from ..dynamics.plant import Plant, rest_state
+    from ..planning import passes_c
+
+    passes_c.library()
 
     plants: set[tuple[object, ...]] = set()
     ocps: set[tuple[object, ...]] = set()
