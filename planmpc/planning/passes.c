@@ -73,6 +73,18 @@ static void row(Interval *iv, double c, double ca, double cb) {
     }
 }
 
+/* The friction set's linear rows (|fx_i| <= mu n_i, n_c >= 0) on the line z + dz t: c = z's row,
+ * ca = dz's, cb = dzb's (0 when dzb is NULL). */
+static void friction_rows(Interval *f, const double *z, const double *dz, const double *dzb) {
+    static const double none[6] = {0.0, 0.0, 0.0, 0.0, 0.0, 0.0};
+    const double *e = dzb != NULL ? dzb : none;
+    row(f, z[0] - z[3], dz[0] - dz[3], e[0] - e[3]);
+    row(f, -z[0] - z[3], -dz[0] - dz[3], -e[0] - e[3]);
+    row(f, z[1] - z[4], dz[1] - dz[4], e[1] - e[4]);
+    row(f, -z[1] - z[4], -dz[1] - dz[4], -e[1] - e[4]);
+    row(f, -z[5], -dz[5], -e[5]);
+}
+
 static void margin_on_line(const double *c0, const double *c1, double t, double *g, double *s) {
     double f0 = c0[0] + c1[0] * t, f1 = c0[1] + c1[1] * t, f2 = c0[2] + c1[2] * t, f3 = c0[3] + c1[3] * t, f4 = c0[4] + c1[4] * t;
     double pp = f0 * f1, qq = f2 * f3;
@@ -141,11 +153,7 @@ static void friction(const Model *m, int p, double b, int side, Interval *out, l
     for (int k = 0; k < 6; ++k) zc[k] = b <= 0.0 ? m->z0s[6 * p + k] : m->z0[6 * p + k] + zbp[k] * b;
     if (m->lateral[p] != 0.0 && b > m->b_corner[p]) { out->lo = INFINITY; out->hi = -INFINITY; return; }
     Interval f = {-INFINITY, INFINITY, 0.0, 0.0};
-    row(&f, zc[0] - zc[3], zap[0] - zap[3], zbp[0] - zbp[3]);
-    row(&f, -zc[0] - zc[3], -zap[0] - zap[3], -zbp[0] - zbp[3]);
-    row(&f, zc[1] - zc[4], zap[1] - zap[4], zbp[1] - zbp[4]);
-    row(&f, -zc[1] - zc[4], -zap[1] - zap[4], -zbp[1] - zbp[4]);
-    row(&f, -zc[5], -zap[5], -zbp[5]);
+    friction_rows(&f, zc, zap, zbp);
     if (m->lateral[p] != 0.0 && f.lo <= f.hi) {
         double t_in = 0.0 < f.lo ? f.lo : (0.0 > f.hi ? f.hi : 0.0);
         double rows_lo = f.lo, rows_hi = f.hi;
@@ -185,18 +193,24 @@ static void friction(const Model *m, int p, double b, int side, Interval *out, l
     if (f.hi < out->hi) { out->hi = f.hi; out->dhi = f.dhi; }
 }
 
-static void motors(const Model *m, int p, double b, Interval *out) {
+/* One motor limit's rows (current: lim 0, voltage: lim 1) of both wheels at b, on their own. */
+static Interval motor_rows(const Model *m, int p, int lim, double b) {
     double root = sqrt((b > 0.0 ? b : 0.0) + SQRT_EPS);
+    Interval r = {-INFINITY, INFINITY, 0.0, 0.0};
+    double qmax = m->q_max[lim];
+    for (int w = 0; w < 2; ++w) {
+        const double *c = m->motor + ((p * 2 + lim) * 2 + w) * 5;
+        double rest = c[3] * b + c[4] * root, slope = c[3] + 0.5 * c[4] / root;
+        row(&r, c[0] + rest - qmax, c[2], slope);
+        row(&r, -(c[1] + rest) - qmax, -c[2], -slope);
+    }
+    return r;
+}
+
+static void motors(const Model *m, int p, double b, Interval *out) {
     for (int lim = 0; lim < 2; ++lim) {
         if (m->motor_binds[2 * p + lim] == 0.0) continue;
-        Interval r = {-INFINITY, INFINITY, 0.0, 0.0};
-        double qmax = m->q_max[lim];
-        for (int w = 0; w < 2; ++w) {
-            const double *c = m->motor + ((p * 2 + lim) * 2 + w) * 5;
-            double rest = c[3] * b + c[4] * root, slope = c[3] + 0.5 * c[4] / root;
-            row(&r, c[0] + rest - qmax, c[2], slope);
-            row(&r, -(c[1] + rest) - qmax, -c[2], -slope);
-        }
+        Interval r = motor_rows(m, p, lim, b);
         if (r.lo > out->lo) { out->lo = r.lo; out->dlo = r.dlo; }
         if (r.hi < out->hi) { out->hi = r.hi; out->dhi = r.dhi; }
     }
@@ -303,25 +317,12 @@ int planmpc_prepare(MODEL_ARGS, double tiny, double *piece_cap)
         Interval alone = {m.box_lo[p], m.box_hi[p], 0.0, 0.0};
         if (is_empty(alone) || m.box_cap[p] < 0.0) return p;
         for (int lim = 0; lim < 2; ++lim) {
-            /* the motor rows at b = 0 on their own */
-            Interval r = {-INFINITY, INFINITY, 0.0, 0.0};
-            double root = sqrt(SQRT_EPS);
-            for (int w = 0; w < 2; ++w) {
-                const double *c = m.motor + ((p * 2 + lim) * 2 + w) * 5;
-                double rest = c[4] * root;
-                row(&r, c[0] + rest - m.q_max[lim], c[2], 0.0);
-                row(&r, -(c[1] + rest) - m.q_max[lim], -c[2], 0.0);
-            }
-            if (is_empty(r)) return p;
+            if (is_empty(motor_rows(&m, p, lim, 0.0))) return p; /* the motor rows at b = 0 on their own */
         }
         {
             const double *zs = m.z0s + 6 * p, *zas_p = m.zas + 6 * p, *zbp = m.zb + 6 * p;
             Interval f = {-INFINITY, INFINITY, 0.0, 0.0};
-            row(&f, zs[0] - zs[3], zas_p[0] - zas_p[3], zbp[0] - zbp[3]);
-            row(&f, -zs[0] - zs[3], -zas_p[0] - zas_p[3], -zbp[0] - zbp[3]);
-            row(&f, zs[1] - zs[4], zas_p[1] - zas_p[4], zbp[1] - zbp[4]);
-            row(&f, -zs[1] - zs[4], -zas_p[1] - zas_p[4], -zbp[1] - zbp[4]);
-            row(&f, -zs[5], -zas_p[5], -zbp[5]);
+            friction_rows(&f, zs, zas_p, zbp);
             if (is_empty(f)) return p;
         }
     }
@@ -372,11 +373,7 @@ int planmpc_cornering_caps(int n_pieces, const double *z0, const double *za, con
             double base[6];
             for (int k = 0; k < 6; ++k) base[k] = z0[6 * p + k] + za[6 * p + k] * a;
             Interval r = {-INFINITY, INFINITY, 0.0, 0.0};
-            row(&r, base[0] - base[3], zbp[0] - zbp[3], 0.0);
-            row(&r, -base[0] - base[3], -zbp[0] - zbp[3], 0.0);
-            row(&r, base[1] - base[4], zbp[1] - zbp[4], 0.0);
-            row(&r, -base[1] - base[4], -zbp[1] - zbp[4], 0.0);
-            row(&r, -base[5], -zbp[5], 0.0);
+            friction_rows(&r, base, zbp, NULL); /* along b at fixed a */
             double t_out = r.hi < 0.0 ? 0.0 : (r.hi > top ? top : r.hi);
             double end = upper_end(base, zbp, 0.0, t_out, NAN, &evals);
             double pp = base[3] * base[3] - base[0] * base[0], qq = base[4] * base[4] - base[1] * base[1];
