@@ -25,8 +25,9 @@ from planmpc.scenarios.family import load_family
 from planmpc.sim.result import SimResult
 from planmpc.sim.simulator import simulate
 
-#: Case -> bound (m) on combined's max error, seed 0. Measured: paper-course 0.084, icy-arcs 0.030,
-#: ice-on-curves-1001 0.230, ice-on-curves-1003 0.098, wet-braking-zones-1000 0.023, mixed-1040 0.171.
+#: Case -> bound (m) on combined's max error, seed 0. Measured: paper-course 0.088, icy-arcs 0.029,
+#: ice-on-curves-1001 0.230, ice-on-curves-1003 0.098, wet-braking-zones-1000 0.023, mixed-1040 0.171,
+#: mixed-1084 0.630 (completed 1.25 s before its time limit), mixed-1093 0.867 (0.85 s before it).
 BOUNDS = {
     "paper-course": 0.095,
     "icy-arcs": 0.06,
@@ -34,6 +35,8 @@ BOUNDS = {
     "ice-on-curves-1003": 0.12,
     "wet-braking-zones-1000": 0.03,
     "mixed-1040": 0.25,
+    "mixed-1084": 0.70,
+    "mixed-1093": 0.95,
 }
 
 #: Mechanism -> (case whose bound it holds, the options that remove it). Measured without it:
@@ -47,6 +50,9 @@ REMOVALS = {
     "slip-compensated wheel references": ("ice-on-curves-1003", {"nmpc_settings": NmpcSettings(slip_compensation=False)}),  # 0.143
     "nominal friction in the first stages": ("wet-braking-zones-1000", {"nmpc_settings": NmpcSettings(belief_stage=0)}),  # 0.035
     "caution in the curves after a patch": ("mixed-1040", {"hazard": False}),  # 0.727, timeout
+    "the nominal first stages only just after the belief changed": (
+        "mixed-1084", {"nmpc_settings": NmpcSettings(belief_stage_hold=1e9)}),  # timeout: stalls pivoting on the patch
+    "the offset's linear cost far from the path": ("mixed-1093", {"nmpc_settings": NmpcSettings(offset_scale=0.0)}),  # timeout
 }
 
 

@@ -186,6 +186,13 @@ def test_first_stages_ask_for_the_nominal_floor_and_the_rest_for_the_belief(fig4
     assert at_belief[:, :k].max() > 0.05  # the path-holding force of the nominal floor, now
     assert at_nominal[:, :k].max() <= 1e-6
     assert at_belief[:, k:].max() <= 1e-6  # the speed shed for what lies ahead: at the belief
+    # once the belief has stood longer than belief_stage_hold, every stage plans at it
+    tracker.belief_changed_at = -settings.belief_stage_hold - 0.01
+    tracker.t_next = -math.inf
+    tracker.update(0.0, est, lambda s: np.full(np.shape(s), 0.3), problem.robot.mass_properties)
+    sol = tracker.last
+    assert sol.ok
+    assert (_friction_excess(problem, sol, 0.3) - sol.slack).max() <= 1e-6
 
 
 def test_wheel_plan_is_piecewise_linear():
@@ -219,3 +226,18 @@ def test_the_wheel_references_carry_the_planned_slip(fig4):
     assert wr == pytest.approx(0.95 * rolling) and wl == pytest.approx(0.95 * rolling)  # braking: the rims lag
     tracker.plan = WheelPlan(0.0, SETTINGS.dt, v, w, np.zeros(k), np.zeros(k))
     assert tracker.wheel_speeds(0.01)[0] == pytest.approx(rolling)  # no slip planned: rolling
+
+
+def test_the_offset_costs_quadratically_near_the_path_and_linearly_far_from_it():
+    from planmpc.control.nmpc.ocp import offset_residual
+
+    scale = SETTINGS.offset_scale
+    assert scale > 0
+    e = np.linspace(-2.0, 2.0, 4001)
+    r = offset_residual(e, scale)
+    assert np.all(np.diff(r) > 0) and np.allclose(r, -r[::-1])  # increasing and odd
+    near = np.abs(e) <= 0.01 * scale
+    assert np.allclose(r[near] ** 2, e[near] ** 2, rtol=1e-4, atol=0)
+    far = np.array([50.0, 100.0]) * scale
+    assert np.allclose(offset_residual(far, scale) ** 2 / far, scale, rtol=0.02)  # cost ~ scale |e|
+    assert np.array_equal(offset_residual(e, 0.0), e)  # 0: quadratic everywhere

@@ -207,6 +207,7 @@ class HighLevelController(Controller):
         belief.update(s, self._wheel_progress(est.x, est.y, est.heading), slipping, est, props, saturated)
         if belief.version != self._version and self.planner is not None:
             self._version = belief.version
+            self.tracker.belief_changed_at = t
             new = self._retime(s, max(est.u, 0.0))
             if new is not None:
                 self.tracker.set_plan(new)

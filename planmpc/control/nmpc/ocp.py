@@ -55,7 +55,11 @@ Constraints (per stage)
 Cost
 ----
 A sum of squared, weighted residuals (so the RTI can use the Gauss-Newton
-Hessian) plus the slack's L1 term: lateral offset, heading error, speed
+Hessian) plus the slack's L1 term: lateral offset (quadratic near the path,
+linear in ``|e|`` beyond ``settings.offset_scale``: a robot that has slid wide
+is pulled back no harder than a few centimetres off would be, so it does not
+aim steeply at the path and then stop to pivot onto it, which on a slippery
+floor costs seconds), heading error, speed
 against the preference ``v_pref`` (the plan's speed, sampled from the robot's
 progress on), curvature error ``omega - v kappa(s)``, the inputs against the
 plan's accelerations, input rates, and a small pull of the lateral split
@@ -99,6 +103,17 @@ SIDESLIP_USE_CAP = 0.95
 #: State and input names, in order.
 STATE_NAMES = ("s", "e", "theta", "v", "omega", "a_prev", "alpha_prev")
 INPUT_NAMES = ("a", "alpha", "eta", "slack")
+
+
+def offset_residual(e: Any, scale: float) -> Any:
+    """The lateral offset's residual (m), whose square is ``e^2 / sqrt(1 + (e / scale)^2)``.
+
+    Quadratic in ``e`` near the path, growing like ``scale |e|`` far from it (see
+    ``NmpcSettings.offset_scale``); ``e`` itself when ``scale <= 0``. Odd, smooth and
+    increasing, with slope 1 at 0, so the Gauss-Newton Jacobian keeps its sign. Works on
+    floats, numpy arrays and CasADi expressions alike.
+    """
+    return e if scale <= 0 else e * (1.0 + (e / scale) ** 2) ** -0.25
 
 
 def parameter_layout(horizon: int) -> Layout:
@@ -239,7 +254,7 @@ class Ocp:
             if k > 0:
                 w = s.terminal_factor if k == N else 1.0
                 res += [
-                    np.sqrt(w * s.q_e) * x[1],
+                    np.sqrt(w * s.q_e) * offset_residual(x[1], s.offset_scale),
                     np.sqrt(w * s.q_chi) * chi_at(x),
                     np.sqrt(w * s.q_v) * (x[3] - P["v_pref"][k]),
                     np.sqrt(w * s.q_omega) * (x[4] - P["omega_pref"][k]),

@@ -25,6 +25,10 @@ class NmpcSettings:
     substeps : RK4 steps per stage of the prediction
     q_e : weight of the lateral offset from the path (1/m^2)
     q_chi : weight of the heading error (1/rad^2)
+    offset_scale : the offset e costs ``q_e e^2 / sqrt(1 + (e / offset_scale)^2)`` (m): quadratic near the path,
+        linear in |e| far from it (0: quadratic everywhere). Quadratically, a robot that has slid 0.4 m wide
+        on ice is pulled back 4x harder than at 0.1 m: the plan aims steeply at the path within the
+        horizon, arrives at an angle the floor's friction cannot turn out of at speed, and stops to pivot
     q_v : weight of the speed's deviation from the preference ((s/m)^2): small against q_e,
         so that the path comes first and the speed gives way
     q_omega : weight of the yaw rate's deviation from the plan's (a weak preference)
@@ -51,6 +55,16 @@ class NmpcSettings:
         applies the belief everywhere. Measured on the sweep's training scenarios (ice-on-curves
         1012-1059): with 4, combined was never worse than nmpc by more than 2 cm (9 of 48 with the
         belief's circle kept on curves, 10 of 48 with 8 stages gated so)
+    belief_stage_hold : how long (s) after the friction belief last changed the first ``belief_stage`` stages
+        keep the nominal floor's circle (a belief that never changes keeps it throughout). The reason for
+        it (what the next tenths of a second ask is already committed) holds when the belief has just
+        dropped; once the belief has stood longer than that, the motion was planned at it, and the
+        nominal circle near the robot only lets the plan count on grip the floor is known not to have:
+        on ice met wide of a curve, the plan would brake hard and pivot in those stages, which the
+        floor cannot carry, and the robot stalls there, turning on the spot, again and again.
+        With both this (0.5 s) and ``offset_scale`` (0.1 m), on the training scenarios: ice-on-curves
+        1000-1199, combined's runs that end within 2 s of the time limit 19 -> 8 (timeouts 1 -> 0), mean max
+        error 0.119 -> 0.118 m; mixed 1000-1099, completed 93 % -> 97 %
     slip_compensation : give the low level the wheel speeds that include the longitudinal slip the planned
         forces need (brush model at the belief), not the rolling ones
     rti_max_iterations : Gauss-Newton iterations per RTI step at most: more than one only while the new
@@ -74,6 +88,7 @@ class NmpcSettings:
     substeps: int = 1
     q_e: float = 800.0
     q_chi: float = 20.0
+    offset_scale: float = 0.1
     q_v: float = 4.0
     q_omega: float = 0.2
     q_lag: float = 1.0
@@ -92,6 +107,7 @@ class NmpcSettings:
     sideslip: bool = True
     slip_compensation: bool = True
     belief_stage: int = 4
+    belief_stage_hold: float = 0.5
     rti_max_iterations: int = 3
     rti_violation: float = 0.05
     rti_converge_violation: float = 0.0

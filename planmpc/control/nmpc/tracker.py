@@ -208,6 +208,7 @@ class NmpcTracker:
         self.s = float(plan.s0[0])
         self.lateral = 0.0
         self.t_next = -math.inf
+        self.belief_changed_at: float | None = None  # when the friction belief last changed (s); None: never
         self.plan: WheelPlan | None = None
         self.last: OcpSolution | None = None
         self._u_prev = np.zeros(2)
@@ -296,6 +297,8 @@ class NmpcTracker:
         # The stages before belief_stage ask for the force that holds the path (see NmpcSettings.belief_stage).
         mu_plan = mu.copy()
         k_near = cfg.belief_stage
+        if self.belief_changed_at is not None and t - self.belief_changed_at > cfg.belief_stage_hold:
+            k_near = 0  # the belief has stood long enough for the plan to have taken it in (NmpcSettings.belief_stage_hold)
         mu_plan[:k_near] = np.maximum(mu_plan[:k_near], self.problem.surface.mu)
         p = self.ocp.layout.pack(
             {
