@@ -89,7 +89,12 @@ def test_evaluation_matches_section_ends(path: Path):
     ds = np.diff(s)
     np.testing.assert_allclose(np.hypot(np.diff(p.x), np.diff(p.y)) / ds, 1.0, atol=1e-3)
     dirs = np.arctan2(np.diff(p.y), np.diff(p.x))
-    np.testing.assert_allclose(np.cos(dirs - pm.heading), 1.0, atol=1e-5)
+    # Within one section (a line or an arc) a chord points exactly along the heading at its middle; a chord
+    # across a junction does not (by about the curvature jump times ds / 8: 5e-3 rad into a 0.3 m arc).
+    inner = path.boundaries[1:-1]
+    within = np.searchsorted(inner, s[:-1], side="right") == np.searchsorted(inner, s[1:], side="left")
+    np.testing.assert_allclose(np.sin(dirs - pm.heading)[within], 0.0, atol=1e-8)
+    np.testing.assert_allclose(np.cos(dirs - pm.heading), 1.0, atol=1e-4)
 
 
 def _brute_force(path: Path, point: np.ndarray) -> tuple[float, float, np.ndarray, np.ndarray]:
