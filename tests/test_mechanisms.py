@@ -26,7 +26,7 @@ from planmpc.sim.result import SimResult
 from planmpc.sim.simulator import simulate
 
 #: Case -> bound (m) on combined's max error, seed 0. Measured: paper-course 0.088, icy-arcs 0.029,
-#: ice-on-curves-1001 0.218, ice-on-curves-1003 0.097, wet-braking-zones-1000 0.025, mixed-1040 (below),
+#: ice-on-curves-1001 0.218, ice-on-curves-1003 0.097, wet-braking-zones-1000 0.025, mixed-1040 0.135,
 #: mixed-1084 0.630 (completed 1.25 s before its time limit), mixed-1093 0.867 (0.85 s before it).
 #: (Since belief_stage_hold, wet-braking-zones-1000 no longer tells the first stages' removal: 0.026 without, 0.025 with.)
 BOUNDS = {
