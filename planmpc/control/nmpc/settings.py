@@ -64,7 +64,8 @@ class NmpcSettings:
         floor cannot carry, and the robot stalls there, turning on the spot, again and again.
         With both this (0.5 s) and ``offset_scale`` (0.1 m), on the training scenarios: ice-on-curves
         1000-1199, combined's runs that end within 2 s of the time limit 19 -> 8 (timeouts 1 -> 0), mean max
-        error 0.119 -> 0.118 m; mixed 1000-1099, completed 93 % -> 97 %
+        error 0.119 -> 0.118 m; mixed 1000-1099, completed 93 % -> 97 % (a prototype whose hold started one
+        solve later); loads 1000-1099, completed 100 % -> 99 %, mean max error +2 mm (this code)
     slip_compensation : give the low level the wheel speeds that include the longitudinal slip the planned
         forces need (brush model at the belief), not the rolling ones
     rti_max_iterations : Gauss-Newton iterations per RTI step at most: more than one only while the new
