@@ -13,6 +13,7 @@ if the shipped controller loses what the mechanism gives.
 from __future__ import annotations
 
 import dataclasses
+import math
 from functools import cache
 
 import pytest
@@ -52,7 +53,7 @@ REMOVALS = {
     "nominal friction in the first stages": ("ice-on-curves-1003", {"nmpc_settings": NmpcSettings(belief_stage=0)}),  # 0.239
     "caution in the curves after a patch": ("mixed-1040", {"hazard": False}),  # 0.727, timeout
     "the nominal first stages only just after the belief changed": (
-        "mixed-1084", {"nmpc_settings": NmpcSettings(belief_stage_hold=1e9)}),  # timeout: stalls pivoting on the patch
+        "mixed-1084", {"nmpc_settings": NmpcSettings(belief_stage_hold=math.inf)}),  # timeout: stalls pivoting on the patch
     "the offset's linear cost far from the path": ("mixed-1093", {"nmpc_settings": NmpcSettings(offset_scale=0.0)}),  # timeout
 }
 

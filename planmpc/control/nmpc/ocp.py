@@ -108,8 +108,9 @@ INPUT_NAMES = ("a", "alpha", "eta", "slack")
 def offset_residual(e: Any, scale: float) -> Any:
     """The lateral offset's residual (m), whose square is ``e^2 / sqrt(1 + (e / scale)^2)``.
 
-    Quadratic in ``e`` near the path, growing like ``scale |e|`` far from it (see
-    ``NmpcSettings.offset_scale``); ``e`` itself when ``scale <= 0``. Odd, smooth and
+    The square (the cost per unit of ``q_e``) is quadratic in ``e`` near the path and grows like
+    ``scale |e|`` far from it (see ``NmpcSettings.offset_scale``); the residual is ``e`` itself
+    when ``scale <= 0``. Odd, smooth and
     increasing, with slope 1 at 0, so the Gauss-Newton Jacobian keeps its sign. Works on
     floats, numpy arrays and CasADi expressions alike.
     """
