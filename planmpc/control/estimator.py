@@ -181,10 +181,14 @@ class BodyEstimator:
             z = np.asarray(reading.pose, dtype=float)
             innov = z - self.state[:3]
             innov[2] = (innov[2] + math.pi) % (2 * math.pi) - math.pi
-            S = self._h @ self.cov @ self._h.T + self._r
-            K = self.cov @ self._h.T @ np.linalg.inv(S)
+            # H selects the pose, H = [I_3 0]: H P H^T, P H^T and K H are slices (the same numbers as the products)
+            P = self.cov
+            S = P[:3, :3] + self._r
+            K = P[:, :3] @ np.linalg.inv(S)
             self.state = self.state + K @ innov
-            self.cov = (self._eye - K @ self._h) @ self.cov
+            a = self._eye.copy()
+            a[:, :3] -= K
+            self.cov = a @ P
             self.cov = 0.5 * (self.cov + self.cov.T)
         self.last = self._estimate(r, ax, ay)
         return self.last
