@@ -150,3 +150,12 @@ def test_combined_reports_its_friction_estimate():
     cmd = ctrl.step(planmpc.Reading(t=0.0, omega_right=0.0, omega_left=0.0, pose=(0.0, 0.0, 0.0)))
     assert ctrl.mu_estimate == pytest.approx(problem.surface.mu)
     assert np.isfinite([cmd.voltage_right, cmd.voltage_left, cmd.wheel_speed_right, cmd.wheel_speed_left]).all()
+
+
+def test_the_controller_type_names_every_controller_the_registry_builds():
+    from typing import get_args
+
+    from planmpc.api import ControllerName
+    from planmpc.control.registry import CONTROLLER_NAMES
+
+    assert get_args(ControllerName) == CONTROLLER_NAMES

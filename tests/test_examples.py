@@ -49,5 +49,7 @@ def test_example_runs(script, tmp_path, monkeypatch, capsys):
     if script.stem == "plan_custom_path":
         assert (tmp_path / "my-loop-optimal.csv").read_text().startswith("t_s,s_m,")
         assert "unknown key (did you mean 'corner_radius'?)" in out
+    if script.stem == "errors_by_patch":
+        assert all(kind in out for kind in ("before_curve", "curve_entry", "inside_curve")), out
     if script.stem == "compare_profiles":
         assert "optimal" in out and "heuristic would slip" in out
