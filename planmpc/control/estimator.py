@@ -186,9 +186,9 @@ class BodyEstimator:
             S = P[:3, :3] + self._r
             K = P[:, :3] @ np.linalg.inv(S)
             self.state = self.state + K @ innov
-            a = self._eye.copy()
-            a[:, :3] -= K
-            self.cov = a @ P
+            i_kh = self._eye.copy()
+            i_kh[:, :3] -= K
+            self.cov = i_kh @ P
             self.cov = 0.5 * (self.cov + self.cov.T)
         self.last = self._estimate(r, ax, ay)
         return self.last
