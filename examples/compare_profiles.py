@@ -20,13 +20,14 @@ def main(name: str) -> None:
     print(f"{problem.name} ({problem.path.length:.2f} m)")
     print(f"{'method':>10} {'time s':>8} {'friction use':>13} {'worst excess':>22}")
     for method, result in comparison.methods.items():
+        if result.check is None:  # no failures means every method planned, so each has a check
+            continue
         worst, excess = result.check.worst()
-        print(
-            f"{method:>10} {result.plan.total_time:8.2f} {result.check.friction_use_max:13.3f} "
-            f"{worst + ' ' + format(excess, '.3g'):>22}"
-        )
+        print(f"{method:>10} {result.plan.total_time:8.2f} {result.check.friction_use_max:13.3f} {worst + ' ' + format(excess, '.3g'):>22}")
     # Where the heuristic asks more of the floor than it gives:
     heuristic = comparison.methods["heuristic"].check
+    if heuristic is None:
+        return
     over = heuristic.s[heuristic.friction_use > 1.0]
     if len(over):
         breaks = [0, *[i + 1 for i in range(len(over) - 1) if over[i + 1] - over[i] > 0.5], len(over)]

@@ -21,6 +21,7 @@ from __future__ import annotations
 import math
 
 import planmpc
+from planmpc.api import ControllerName
 
 
 class SimplePlant:
@@ -65,7 +66,7 @@ class SimplePlant:
         )
 
 
-def run(problem: planmpc.Problem, name: str) -> tuple[float, float]:
+def run(problem: planmpc.Problem, name: ControllerName) -> tuple[float, float]:
     """Drive ``problem`` with controller ``name``; the largest distance to the path and the final one to the goal (m)."""
     controller = planmpc.RobotController(problem, controller=name)
     plant = SimplePlant(problem, controller.period)
@@ -86,7 +87,8 @@ def run(problem: planmpc.Problem, name: str) -> tuple[float, float]:
 
 def main() -> None:
     problem = planmpc.load_problem("paper-fig4")
-    for name in ("low", "combined"):
+    names: tuple[ControllerName, ...] = ("low", "combined")
+    for name in names:
         worst, final = run(problem, name)
         print(f"{name:>8}: largest distance to the path {worst:.3f} m, {final:.3f} m from the goal at the end")
 

@@ -8,11 +8,12 @@ from __future__ import annotations
 
 import sys
 from pathlib import Path
+from typing import Any
 
 import planmpc
 
 #: The same tables as a problem file (docs/problem-format.md), built in Python.
-PROBLEM = {
+PROBLEM: dict[str, Any] = {
     "name": "my-loop",
     "description": "A waypoint loop with a wet corner and a 15 kg box picked up on the way",
     "limits": {"v_max": 1.5},
@@ -31,7 +32,7 @@ def main(out_dir: Path) -> None:
     print(f"{problem.name}: {len(problem.path)} sections, {problem.path.length:.2f} m")
     for profile in ("heuristic", "ruckig", "optimal"):
         plan = planmpc.plan(problem, profile=profile)
-        if not plan.ok:
+        if plan.trajectory is None:
             print(f"{profile:>9}: no profile: {plan.message}")
             continue
         check = planmpc.check(problem, plan.trajectory)
@@ -40,9 +41,13 @@ def main(out_dir: Path) -> None:
             f"friction use up to {check.friction_use_max:.2f}" + ("  <- the wheels would slip" if check.friction_use_max > 1 + 1e-6 else "")
         )
     optimal = planmpc.plan(problem, profile="optimal")
+    if optimal.trajectory is None:
+        return
     mid = optimal.trajectory.at_time([optimal.total_time / 2])
-    print(f"half way (t = {optimal.total_time / 2:.2f} s): s = {mid.s[0]:.2f} m, v = {mid.v[0]:.2f} m/s, "
-          f"wheel speeds {mid.omega_r[0]:.2f} / {mid.omega_l[0]:.2f} rad/s")
+    print(
+        f"half way (t = {optimal.total_time / 2:.2f} s): s = {mid.s[0]:.2f} m, v = {mid.v[0]:.2f} m/s, "
+        f"wheel speeds {mid.omega_r[0]:.2f} / {mid.omega_l[0]:.2f} rad/s"
+    )
     csv = optimal.trajectory.to_csv(out_dir / "my-loop-optimal.csv", dt=0.05)
     print(f"wrote {csv}")
 
