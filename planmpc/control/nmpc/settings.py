@@ -30,7 +30,15 @@ class NmpcSettings:
         on ice is pulled back 4x harder than at 0.1 m: the plan aims steeply at the path within the
         horizon, arrives at an angle the floor's friction cannot turn out of at speed, and stops to pivot
     q_v : weight of the speed's deviation from the preference ((s/m)^2): small against q_e,
-        so that the path comes first and the speed gives way
+        so that the path comes first and the speed gives way. 0.25: a weak preference, so that the
+        robot may fall a little behind the plan at junctions and at curves' entries, where a floor
+        it has not yet seen (or has just found) cannot carry the plan's speed. Measured against 4 on
+        the training scenarios (with ``r_split`` 1e4 in both): ``ice-on-curves`` 1000-1099 median max
+        error 0.055 -> 0.035 m, mean 0.108 -> 0.083 m (36 runs better by more than 2 cm, 4 worse),
+        ``mixed`` 1000-1059 median 0.049 -> 0.040 m, mean 0.125 -> 0.114 m (12 better, 4 worse),
+        ``loads`` 1000-1059 median 0.043 -> 0.032 m (q_v alone), at about 0.3 s more a run; where the
+        progress is held to the plan's clock as well (``q_lag`` 4) the gain is lost, and a speed weight
+        lowered only where the belief is below the prior gains nothing: the gain is before detection
     q_omega : weight of the yaw rate's deviation from the plan's (a weak preference)
     q_lag : weight of the progress's lag behind the plan's progress (a weak preference: it gives
         the progress direction curvature, so the QP is well conditioned, without chasing a clock)
@@ -39,7 +47,16 @@ class NmpcSettings:
     q_end : weight of progress past the stopping point (the path's end when it ends at rest)
     r_a, r_alpha : weights of the inputs' deviation from the plan's accelerations
     r_da, r_dalpha : input-rate weights (smoothness between stages)
-    r_split : weight pulling the lateral-force split towards equal friction use where it is free
+    r_split : weight pulling the lateral-force split ``eta`` towards equal friction use. Large (1e4: a
+        cost of 12.5 for 5 % of the weight's worth of lateral force moved between the wheels), because
+        the real-time iteration linearises the friction rows: with a weak pull the QP meets both wheels'
+        *linearised* rows by moving lateral force from one wheel to the other (each row falls along that
+        direction, the true ones rise quadratically), so a plan that brakes at a_max while it turns on ice
+        passes as feasible: on ``ice-on-curves`` 1169 with perfect detection the friction use evaluated
+        at the RTI's solutions was 9-29x the limit just after the belief dropped, with 1e4 at most 2.4x
+        (the state itself outside the circle). Measured against 1 (q_v 4): ``ice-on-curves`` 1000-1099
+        mean max error 0.108 -> 0.104 m, none worse by more than 2 cm, 8 better; ``mixed`` 1000-1059
+        2 timeouts -> 0; ``loads`` 1000-1059 unchanged (mean 0.068 m)
     terminal_factor : multiplies the state weights at the last stage
     slack_l1, slack_l2 : penalties of the friction-constraint slack (exact L1 plus quadratic)
     mu_margin : the friction circle uses mu_margin * mu (a safety factor on the belief)
@@ -90,7 +107,7 @@ class NmpcSettings:
     q_e: float = 800.0
     q_chi: float = 20.0
     offset_scale: float = 0.1
-    q_v: float = 4.0
+    q_v: float = 0.25
     q_omega: float = 0.2
     q_lag: float = 1.0
     q_goal: float = 200.0
@@ -99,7 +116,7 @@ class NmpcSettings:
     r_alpha: float = 0.1
     r_da: float = 2.0
     r_dalpha: float = 0.5
-    r_split: float = 1.0
+    r_split: float = 1e4
     terminal_factor: float = 5.0
     slack_l1: float = 30.0
     slack_l2: float = 1000.0
