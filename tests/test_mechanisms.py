@@ -26,40 +26,41 @@ from planmpc.scenarios.family import load_family
 from planmpc.sim.result import SimResult
 from planmpc.sim.simulator import simulate
 
-#: Case -> bound (m) on combined's max error, seed 0. Measured: paper-course 0.088, icy-arcs 0.029,
-#: ice-on-curves-1001 0.218, ice-on-curves-1003 0.097, wet-braking-zones-1000 0.025, mixed-1040 0.135,
-#: mixed-1084 0.630 (completed 1.25 s before its time limit), mixed-1093 0.867 (0.85 s before it).
-#: (Since belief_stage_hold, wet-braking-zones-1000 no longer tells the first stages' removal: 0.026 without, 0.025 with.)
+#: Case -> bound (m) on combined's max error, seed 0. Measured (73d4e46): paper-course 0.068, icy-arcs 0.021,
+#: ice-on-curves-1003 0.045, -1022 0.269, -1095 0.425, -1097 0.257, wet-braking-zones-1000 0.024, mixed-1040
+#: 0.212, mixed-1053 0.558, mixed-1084 0.317.
 BOUNDS = {
     "paper-course": 0.095,
-    "icy-arcs": 0.06,
-    "ice-on-curves-1001": 0.24,
-    "ice-on-curves-1003": 0.12,
+    "icy-arcs": 0.04,
+    "ice-on-curves-1003": 0.055,
+    "ice-on-curves-1022": 0.285,
+    "ice-on-curves-1095": 0.437,
+    "ice-on-curves-1097": 0.29,
     "wet-braking-zones-1000": 0.03,
     "mixed-1040": 0.25,
-    "mixed-1084": 0.70,
-    "mixed-1093": 0.95,
+    "mixed-1053": 0.60,
+    "mixed-1084": 0.40,
 }
 
 #: Mechanism -> (case whose bound it holds, the options that remove it). Measured without it:
 REMOVALS = {
-    "slip-growth window test": ("icy-arcs", {"slip_overrides": {"window_floor": 1e9}}),  # 0.162
-    "lateral-acceleration residual test": ("ice-on-curves-1001", {"slip_overrides": {"residual_floor": 1e9}}),  # 0.258
-    "replanning": ("icy-arcs", {"replan": False}),  # 0.266
-    "the belief's caution": ("icy-arcs", {"belief_settings": BeliefSettings(caution=0.0)}),  # 0.577
-    "the NMPC's friction rows": ("icy-arcs", {"nmpc_settings": NmpcSettings(mu_margin=100.0)}),  # 0.733
-    "the NMPC's sideslip prediction": ("wet-braking-zones-1000", {"nmpc_settings": NmpcSettings(sideslip=False)}),  # 0.035
-    "slip-compensated wheel references": ("ice-on-curves-1003", {"nmpc_settings": NmpcSettings(slip_compensation=False)}),  # 0.143
-    "nominal friction in the first stages": ("ice-on-curves-1003", {"nmpc_settings": NmpcSettings(belief_stage=0)}),  # 0.239
-    "caution in the curves after a patch": ("mixed-1040", {"hazard": False}),  # 0.727, timeout
+    "slip-growth window test": ("icy-arcs", {"slip_overrides": {"window_floor": 1e9}}),  # 0.175
+    "lateral-acceleration residual test": ("ice-on-curves-1095", {"slip_overrides": {"residual_floor": 1e9}}),  # 0.449
+    "replanning": ("icy-arcs", {"replan": False}),  # 0.062
+    "the belief's caution": ("icy-arcs", {"belief_settings": BeliefSettings(caution=0.0)}),  # 0.293
+    "the NMPC's friction rows": ("icy-arcs", {"nmpc_settings": NmpcSettings(mu_margin=100.0)}),  # 0.677
+    "the NMPC's sideslip prediction": ("ice-on-curves-1022", {"nmpc_settings": NmpcSettings(sideslip=False)}),  # 0.303
+    "slip-compensated wheel references": ("ice-on-curves-1003", {"nmpc_settings": NmpcSettings(slip_compensation=False)}),  # 0.068
+    "nominal friction in the first stages": ("ice-on-curves-1097", {"nmpc_settings": NmpcSettings(belief_stage=0)}),  # 0.323
+    "caution in the curves after a patch": ("mixed-1040", {"hazard": False}),  # 0.727
     "the nominal first stages only just after the belief changed": (
         "mixed-1084", {"nmpc_settings": NmpcSettings(belief_stage_hold=math.inf)}),  # timeout: stalls pivoting on the patch
-    "the offset's linear cost far from the path": ("mixed-1093", {"nmpc_settings": NmpcSettings(offset_scale=0.0)}),  # timeout
+    "the offset's linear cost far from the path": ("mixed-1053", {"nmpc_settings": NmpcSettings(offset_scale=0.0)}),  # timeout
 }
 
 
-#: Cases where the shipped controller falls back once (5 failed solves in a row while it slides 0.6 m wide), handled.
-FALLBACK_ACCEPTED = {"mixed-1084"}
+#: Cases where the shipped controller may fall back once (5 failed solves in a row while it slides wide), handled.
+FALLBACK_ACCEPTED: set[str] = set()
 
 
 @cache
