@@ -22,8 +22,10 @@ that the input-rate penalty stays within a stage: the QP then has the
 stage-wise structure of an optimal control problem, which HPIPM exploits);
 input ``u = (a, alpha, eta, slack)``: acceleration (m/s^2), yaw acceleration
 (rad/s^2), the right wheel's share of the lateral force ``eta = F_y,r / (m g)``
-(the split is a decision, so the friction model is the planners' and the
-bound's *best split*, not an assumed one) and the friction rows' slack. With the path heading
+(a decision, as the planners' and the bound's best split is, but held close to
+equal friction use by a strong pull, ``settings.r_split``: the real-time
+iteration's linearised friction rows could otherwise be met by an unphysical
+split) and the friction rows' slack. With the path heading
 ``theta_p(s)`` and curvature ``kappa(s)``, the heading error ``chi = theta -
 theta_p(s)`` and the tyres' sideslip velocity ``w`` (:func:`sideslip_velocity`)::
 
@@ -62,7 +64,7 @@ aim steeply at the path and then stop to pivot onto it, which on a slippery
 floor costs seconds), heading error, speed
 against the preference ``v_pref`` (the plan's speed, sampled from the robot's
 progress on), curvature error ``omega - v kappa(s)``, the inputs against the
-plan's accelerations, input rates, and a small pull of the lateral split
+plan's accelerations, input rates, and a strong pull of the lateral split
 towards equal friction use.
 
 Decision variables are in stage order ``z = (x_0, u_0, x_1, u_1, ..., x_N)``;
