@@ -1,6 +1,6 @@
 """Every mechanism of the combined controller has a closed-loop bound that fails without it.
 
-The cases are the bundled experiment problems and four generated scenarios
+The cases are the bundled experiment problems and eight generated scenarios
 of the training range (family indices 1000 and up; the sweep reports 0-199).
 Each bound sits between the shipped controller's error and the error of the
 controller with one mechanism removed (measured with the ``slip_overrides``,
@@ -59,10 +59,6 @@ REMOVALS = {
 }
 
 
-#: Cases where the shipped controller may fall back once (5 failed solves in a row while it slides wide), handled.
-FALLBACK_ACCEPTED: set[str] = set()
-
-
 @cache
 def case(name: str) -> Problem:
     """A bundled problem, or a generated scenario ``<family>-<index>``."""
@@ -83,7 +79,7 @@ def test_combined_holds_its_bound(name):
     r = run(name)
     assert r.completed, r.message
     assert r.error_max < BOUNDS[name], f"{name}: {r.error_max:.3f} m"
-    assert r.mpc.failures == 0 or r.mpc.fallbacks <= (1 if name in FALLBACK_ACCEPTED else 0)
+    assert r.mpc.failures == 0 or r.mpc.fallbacks == 0  # a failed solve now and then is handled; no fallback
 
 
 @pytest.mark.parametrize("mechanism", sorted(REMOVALS))
