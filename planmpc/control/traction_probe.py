@@ -1,0 +1,150 @@
+"""An active traction test before a fast curve while the floor is unproven: a short braking pulse.
+
+Why
+---
+A patch met at cruise on a straight gives no evidence: the tyres deliver
+little force there, far inside any friction circle, and neither the slip
+detector (:mod:`.slip`) nor the belief (:mod:`.friction_belief`) can tell ice
+from a dry floor until the curve asks for the force. By then the robot is in
+the curve at the prior's speed, and no reaction holds the path: on the 42
+hardest training scenarios of ``ice-on-curves`` (1000-1199) the slip evidence
+came 0.3-1.1 s after the axle reached the patch, and the controller handed
+the patch's true mu at that instant (``perfect-detection``) erred 0.088 m on
+average against the learning controller's 0.154 m.
+
+What
+----
+While the robot is on a straight with a curve's entry at most ``lookahead``
+ahead, the curve at today's speed asks more than ``demand_floor`` g of
+lateral acceleration, the belief at the robot is still (nearly) the prior, no
+slip is seen and no patch has been met yet, both wheel references are
+lowered by a triangular pulse: the wheel-speed offset rises at ``a / R`` and
+falls back within ``duration``, ``a = clip(scale u^2 kappa, a_min, a_max)``
+the braking it tests (m/s^2), one pulse every ``duration + interval``. A
+floor that carries the curve's lateral demand with the margin ``scale``
+passes the pulse without slip; one that does not saturates the tyres, and the
+detector sees it then, on the straight, where braking for the curve still has
+all the friction. The pulse costs about ``a duration^2 / 4`` of progress (1
+cm at 4 m/s^2) and a moment of braking the tracker takes back.
+
+Assumptions: the curve's demand is the point mass's ``u^2 kappa`` at the
+robot's present speed (the plan may still brake before the curve: the test
+then asks more than the curve will, the safe side); the pulse is the same on
+both wheels (no yaw moment); once a patch has been met the floor has shown
+what it holds and the curves ahead are driven with caution
+(:mod:`.curve_hazard`), so no more tests are made.
+
+Measured on training scenarios only (``ice-on-curves`` 1000-1099, ``mixed``
+1000-1059; the figures are in :class:`ProbeSettings`).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..geometry import Path
+from ..quasistatic import GRAVITY
+
+
+@dataclass(frozen=True)
+class ProbeSettings:
+    """When and how hard the traction test brakes.
+
+    Attributes
+    ----------
+    scale : the test's braking over the next curve's lateral demand ``u^2 kappa`` (-): its margin
+    a_min, a_max : bounds of the tested braking (m/s^2)
+    duration : length of one pulse (s)
+    interval : pause between pulses (s)
+    lookahead : a test is made only this close (m) to the next curve's entry
+    demand_floor : curves asking at most this many g of lateral acceleration are not tested (-)
+    gate : the belief at the robot must be at least this fraction of the prior (-)
+    time_reserve : a test is made only while the plan ends at least this long (s) before the run's time
+        limit (a test, and the caution it may start, spend spare time only)
+    """
+
+    scale: float = 1.6
+    a_min: float = 1.5
+    a_max: float = 4.0
+    duration: float = 0.10
+    interval: float = 0.20
+    lookahead: float = 1.2
+    demand_floor: float = 0.12
+    gate: float = 0.95
+    time_reserve: float = 2.0
+
+    def __post_init__(self) -> None:
+        if not (self.scale > 0 and 0 < self.a_min <= self.a_max and self.duration > 0 and self.interval >= 0):
+            raise ValueError(f"invalid traction probe settings: {self}")
+
+
+class TractionProbe:
+    """Decides when to test and gives the wheel-speed offset of the pulse under way.
+
+    Parameters
+    ----------
+    path
+        The path driven (its straights and arcs).
+    wheel_radius
+        Wheel radius (m).
+    mu_prior
+        The floor's nominal mu (-): the belief a test must still have.
+    settings
+        When and how hard.
+    """
+
+    def __init__(self, path: Path, wheel_radius: float, mu_prior: float, settings: ProbeSettings = ProbeSettings()) -> None:
+        self.settings = settings
+        self._bounds = np.asarray(path.boundaries, dtype=float)
+        self._kappa = np.abs(np.asarray(path.curvatures, dtype=float))
+        self._radius = wheel_radius
+        self._mu_prior = mu_prior
+        self._t0 = -np.inf  # start of the last pulse (s)
+        self._accel = 0.0  # its tested braking (m/s^2)
+        self.count = 0
+
+    def next_curve(self, s: float) -> tuple[float, float] | None:
+        """(distance to the entry (m), |curvature| (1/m)) of the next arc, from a straight at ``s``; None in an arc or past the last."""
+        i = int(np.searchsorted(self._bounds, s, side="right") - 1)
+        kappa = self._kappa
+        if i < 0 or i >= len(kappa) or kappa[i] != 0.0:
+            return None
+        ahead = np.flatnonzero(kappa[i + 1 :] != 0.0)
+        if ahead.size == 0:
+            return None
+        j = i + 1 + int(ahead[0])
+        return float(self._bounds[j]) - s, float(kappa[j])
+
+    def update(
+        self, t: float, s: float, speed: float, mu_belief: float, *, slipping: bool, patch_seen: bool, time_spare: float
+    ) -> bool:
+        """One control period: start a pulse at time ``t`` (s) if one is due; True if it started.
+
+        ``s`` the progress (m), ``speed`` the estimated forward speed (m/s), ``mu_belief`` the belief at the
+        robot (-), ``slipping`` the detector's verdict, ``patch_seen`` whether the belief has met a patch,
+        ``time_spare`` how long (s) before the run's time limit the plan ends.
+        """
+        cfg = self.settings
+        if t - self._t0 < cfg.duration + cfg.interval or slipping or patch_seen or time_spare < cfg.time_reserve:
+            return False
+        if mu_belief < cfg.gate * self._mu_prior:
+            return False
+        curve = self.next_curve(s)
+        if curve is None or curve[0] > cfg.lookahead:
+            return False
+        demand = speed * speed * curve[1]
+        if demand <= cfg.demand_floor * GRAVITY:
+            return False
+        self._t0, self._accel = t, min(max(cfg.scale * demand, cfg.a_min), cfg.a_max)
+        self.count += 1
+        return True
+
+    def offset(self, t: float) -> float:
+        """The wheel-speed reduction (rad/s) of the pulse at time ``t`` (s), the same on both wheels; 0 outside one."""
+        x = t - self._t0
+        T = self.settings.duration
+        if not 0.0 < x < T:
+            return 0.0
+        return self._accel / self._radius * (x if x <= 0.5 * T else T - x)
