@@ -74,17 +74,19 @@ def resolve_problem(name_or_path: str | FilePath) -> FilePath:
     Raises
     ------
     InputError
-        When it is neither an existing file nor a bundled name.
+        When it is neither an existing file nor a bundled name (a file of that name wins over the
+        bundled problem; a directory does not).
     """
     candidate = FilePath(name_or_path)
     if candidate.is_file():
         return candidate
+    bundled = bundled_problems()
+    if str(name_or_path) in bundled:
+        # a bundled name wins over a directory of that name (an experiment's output folder, say)
+        return bundled[str(name_or_path)]
     if candidate.exists():
         kind = "a directory" if candidate.is_dir() else "a device, pipe or socket"
         raise InputError(f"expected a problem file, got {kind}", file=candidate)
-    bundled = bundled_problems()
-    if str(name_or_path) in bundled:
-        return bundled[str(name_or_path)]
     if candidate.suffix == ".toml" or candidate.parent != FilePath("."):
         raise InputError("no such file", file=candidate)
     hint = difflib.get_close_matches(str(name_or_path), list(bundled), n=1)

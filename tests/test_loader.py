@@ -238,3 +238,15 @@ def test_bad_sim_sensor_tyre_values(extra, key):
     with pytest.raises(InputError) as info:
         _with(extra)
     assert info.value.key == key
+
+
+def test_a_bundled_name_wins_over_a_directory_of_that_name(tmp_path, monkeypatch):
+    # `planmpc experiment paper-course --out paper-course` leaves such a folder behind
+    from planmpc.loader import resolve_problem
+
+    monkeypatch.chdir(tmp_path)
+    (tmp_path / "paper-course").mkdir()
+    assert resolve_problem("paper-course") == bundled_problems()["paper-course"]
+    (tmp_path / "not-bundled").mkdir()
+    with pytest.raises(InputError, match="expected a problem file, got a directory"):
+        resolve_problem("not-bundled")
