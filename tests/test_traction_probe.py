@@ -79,3 +79,13 @@ def test_what_blocks_a_test(speed: float, mu_belief: float, blocked: dict[str, o
 def test_invalid_settings_are_refused():
     with pytest.raises(ValueError):
         ProbeSettings(a_min=5.0, a_max=4.0)
+
+
+def test_the_wheels_do_not_adapt_through_a_pulse_and_its_hold():
+    p = probe()
+    cfg = p.settings
+    assert not p.holds_adaptation(0.0)  # no pulse yet
+    p.update(1.0, ARC - 1.0, 1.5, MU, **OPEN)
+    assert not p.holds_adaptation(0.99)
+    assert p.holds_adaptation(1.0) and p.holds_adaptation(1.0 + cfg.duration + cfg.adaptation_hold - 1e-9)
+    assert not p.holds_adaptation(1.0 + cfg.duration + cfg.adaptation_hold + 1e-6)

@@ -235,8 +235,9 @@ class HighLevelController(Controller):
         tel[Telemetry.PROBE] = probe.count if probe is not None else 0.0
         right, left = self.wheels
         vmax = self._vmax
-        v_r = sanitize_voltage(right.step(r_now[0], r_next[0], reading.omega_r), -vmax, vmax)
-        v_l = sanitize_voltage(left.step(r_now[1], r_next[1], reading.omega_l), -vmax, vmax)
+        adapt = probe is None or not probe.holds_adaptation(t)
+        v_r = sanitize_voltage(right.step(r_now[0], r_next[0], reading.omega_r, adapt), -vmax, vmax)
+        v_l = sanitize_voltage(left.step(r_now[1], r_next[1], reading.omega_l, adapt), -vmax, vmax)
         s = self.tracker.s
         tel[Telemetry.REF_R], tel[Telemetry.REF_L] = r_now
         tel[Telemetry.MU_EST] = belief.mu_at(s) if belief.estimates else math.nan

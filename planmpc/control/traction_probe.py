@@ -72,6 +72,8 @@ class ProbeSettings:
     gate : the belief at the robot must be at least this fraction of the prior (-)
     time_reserve : a test is made only while the plan ends at least this long (s) before the run's time
         limit (a test, and the caution it may start, spend spare time only)
+    adaptation_hold : the wheels' self-tuning estimators skip the pulse and this long (s) after it
+        (:meth:`TractionProbe.holds_adaptation`)
     """
 
     scale: float = 1.6
@@ -83,9 +85,10 @@ class ProbeSettings:
     demand_floor: float = 0.12
     gate: float = 0.95
     time_reserve: float = 2.0
+    adaptation_hold: float = 0.2
 
     def __post_init__(self) -> None:
-        if not (self.scale > 0 and 0 < self.a_min <= self.a_max and self.duration > 0 and self.interval >= 0):
+        if not (self.scale > 0 and 0 < self.a_min <= self.a_max and self.duration > 0 and self.interval >= 0 and self.adaptation_hold >= 0):
             raise ValueError(f"invalid traction probe settings: {self}")
 
 
@@ -157,3 +160,14 @@ class TractionProbe:
         if not 0.0 < x < T:
             return 0.0
         return self._accel / self._radius * (x if x <= 0.5 * T else T - x)
+
+    def holds_adaptation(self, t: float) -> bool:
+        """True from a pulse's start until ``adaptation_hold`` (s) after its end: the wheel PIDs do not adapt then.
+
+        The pulse is the test's, not the robot's: a 0.1 s dip of the reference excites the wheel where its
+        first-order model is least true (the tyre's compliance, and on a patch a wheel nearly free of the
+        body), and an estimate learnt there tracks the plan's slower ramps worse. On the training scenarios
+        ``ice-on-curves`` 1000-1099, learning through the pulses cost max error p50 / p90 / mean 0.024 /
+        0.143 / 0.065 -> 0.030 / 0.197 / 0.072 m.
+        """
+        return 0.0 <= t - self._t0 <= self.settings.duration + self.settings.adaptation_hold
