@@ -39,10 +39,11 @@ at the curve's own demand) passed where the curve then slid: the NMPC turns
 in ahead of the arc and brakes into it, asking more than ``u^2 kappa``; on the
 42 hardest curve-entry scenarios of ``ice-on-curves`` 1000-1199 the mean max
 error went 0.154 -> 0.144 m with 1.0 and -> 0.130 m with 1.6 (``a_min`` 1.5).
-Shipped, on ``ice-on-curves`` 1000-1099: max error p50 / p90 / mean 0.035 /
-0.247 / 0.083 -> 0.030 / 0.197 / 0.072 m (17 better, 5 worse by more than 2
-cm); ``mixed`` 1000-1059: 0.040 / 0.280 / 0.114 -> 0.038 / 0.297 / 0.103 m (11
-better, 9 worse; two runs within 0.5 s of the time limit went past it).
+Shipped (with the wheel PIDs' adaptation held through the pulses), on
+``ice-on-curves`` 1000-1099: max error p50 / p90 / mean 0.035 / 0.247 / 0.083
+-> 0.024 / 0.143 / 0.065 m (24 better, 5 worse by more than 2 cm); ``mixed``
+1000-1059: 0.040 / 0.280 / 0.114 -> 0.039 / 0.294 / 0.104 m (11 better, 7
+worse; two runs within 0.5 s of the time limit went past it).
 Testing again after a patch had been met was no better on ``mixed`` (mean
 0.106 m against 0.102 m), hence ``patch_seen``.
 """
