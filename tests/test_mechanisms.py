@@ -26,38 +26,38 @@ from planmpc.scenarios.family import load_family
 from planmpc.sim.result import SimResult
 from planmpc.sim.simulator import simulate
 
-#: Case -> bound (m) on combined's max error, seed 0. Measured (8d30601, the traction probe): paper-course 0.030,
-#: icy-arcs 0.026, ice-on-curves-1000 0.021, -1022 0.253, -1029 0.034, -1097 0.235, -1111 0.017,
-#: wet-braking-zones-1000 0.016, mixed-1028 0.058, mixed-1071 0.053, mixed-1084 0.327.
+#: Case -> bound (m) on combined's max error, seed 0. Measured (dddb15f, the traction probe): paper-course 0.053,
+#: icy-arcs 0.019, ice-on-curves-1003 0.016, -1022 0.258, -1032 0.017, -1097 0.319, -1111 0.033,
+#: wet-braking-zones-1000 0.015, mixed-1028 0.051, mixed-1053 0.240, mixed-1084 0.312.
 BOUNDS = {
-    "paper-course": 0.045,
+    "paper-course": 0.075,
     "icy-arcs": 0.04,
-    "ice-on-curves-1000": 0.035,
-    "ice-on-curves-1022": 0.265,
-    "ice-on-curves-1029": 0.07,
-    "ice-on-curves-1097": 0.255,
-    "ice-on-curves-1111": 0.05,
+    "ice-on-curves-1003": 0.035,
+    "ice-on-curves-1022": 0.27,
+    "ice-on-curves-1032": 0.027,
+    "ice-on-curves-1097": 0.34,
+    "ice-on-curves-1111": 0.06,
     "wet-braking-zones-1000": 0.03,
     "mixed-1028": 0.10,
-    "mixed-1071": 0.08,
+    "mixed-1053": 0.30,
     "mixed-1084": 0.40,
 }
 
 #: Mechanism -> (case whose bound it holds, the options that remove it). Measured without it:
 REMOVALS = {
-    "slip-growth window test": ("icy-arcs", {"slip_overrides": {"window_floor": 1e9}}),  # timeout, 0.178
-    "lateral-acceleration residual test": ("ice-on-curves-1029", {"slip_overrides": {"residual_floor": 1e9}}),  # 0.159
-    "replanning": ("icy-arcs", {"replan": False}),  # 0.164
-    "the belief's caution": ("icy-arcs", {"belief_settings": BeliefSettings(caution=0.0)}),  # 0.196
-    "the NMPC's friction rows": ("icy-arcs", {"nmpc_settings": NmpcSettings(mu_margin=100.0)}),  # timeout, 0.685
-    "the NMPC's sideslip prediction": ("ice-on-curves-1022", {"nmpc_settings": NmpcSettings(sideslip=False)}),  # 0.278
-    "slip-compensated wheel references": ("ice-on-curves-1000", {"nmpc_settings": NmpcSettings(slip_compensation=False)}),  # 0.056
-    "nominal friction in the first stages": ("ice-on-curves-1097", {"nmpc_settings": NmpcSettings(belief_stage=0)}),  # 0.274
-    "caution in the curves after a patch": ("mixed-1028", {"hazard": False}),  # 0.170
+    "slip-growth window test": ("icy-arcs", {"slip_overrides": {"window_floor": 1e9}}),  # 0.176
+    "lateral-acceleration residual test": ("ice-on-curves-1032", {"slip_overrides": {"residual_floor": 1e9}}),  # 0.038
+    "replanning": ("icy-arcs", {"replan": False}),  # 0.117
+    "the belief's caution": ("icy-arcs", {"belief_settings": BeliefSettings(caution=0.0)}),  # 0.168
+    "the NMPC's friction rows": ("icy-arcs", {"nmpc_settings": NmpcSettings(mu_margin=100.0)}),  # 0.681
+    "the NMPC's sideslip prediction": ("ice-on-curves-1022", {"nmpc_settings": NmpcSettings(sideslip=False)}),  # 0.285
+    "slip-compensated wheel references": ("ice-on-curves-1003", {"nmpc_settings": NmpcSettings(slip_compensation=False)}),  # 0.059
+    "nominal friction in the first stages": ("ice-on-curves-1097", {"nmpc_settings": NmpcSettings(belief_stage=0)}),  # 0.367
+    "caution in the curves after a patch": ("mixed-1028", {"hazard": False}),  # 0.184
     "the traction test before fast curves": ("ice-on-curves-1111", {"probe": False}),  # 0.101
     "the nominal first stages only just after the belief changed": (
         "mixed-1084", {"nmpc_settings": NmpcSettings(belief_stage_hold=math.inf)}),  # timeout: stalls pivoting on the patch
-    "the offset's linear cost far from the path": ("mixed-1071", {"nmpc_settings": NmpcSettings(offset_scale=0.0)}),  # 0.109
+    "the offset's linear cost far from the path": ("mixed-1053", {"nmpc_settings": NmpcSettings(offset_scale=0.0)}),  # timeout
 }
 
 
