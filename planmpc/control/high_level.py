@@ -154,7 +154,7 @@ class HighLevelController(Controller):
         self._wheel_s = [0.0, 0.0]
         self.telemetry = np.zeros(len(Telemetry))
         self._t = 0.0
-        self.probe = TractionProbe(problem.path, robot.wheel_radius, problem.surface.mu, probe) if probe is not None else None
+        self.probe = TractionProbe(problem.path, robot, problem.surface.mu, probe) if probe is not None else None
 
     # -- the belief and re-timing ---------------------------------------------
     def _retime(self, s: float, v: float) -> Trajectory | None:
@@ -227,7 +227,7 @@ class HighLevelController(Controller):
         probe = self.probe
         if probe is not None:
             probe.update(
-                t + half, s, est.u, belief.mu_at(s), slipping=slipping, patch_seen=belief.worst_seen() is not None,
+                t + half, s, est.u, belief.mu_at(s), props, slipping=slipping, patch_seen=belief.worst_seen() is not None,
                 time_spare=self.horizon - t - self.tracker.plan_time_left,
             )
             d_now, d_next = probe.offset(t - half), probe.offset(t + half)

@@ -20,7 +20,9 @@ lateral acceleration, the belief at the robot is still (nearly) the prior, no
 slip is seen and no patch has been met yet, both wheel references are
 lowered by a triangular pulse: the wheel-speed offset rises at ``a / R`` and
 falls back within ``duration``, ``a = clip(scale u^2 kappa, a_min, a_max)``
-the braking it tests (m/s^2), one pulse every ``duration + interval``. A
+the braking it tests (m/s^2), and no more than what uses ``prior_use`` of the
+driven wheels' friction on the prior floor (a test that nearly saturates a
+dry floor's tyres shows slip there too); one pulse every ``duration + interval``. A
 floor that carries the curve's lateral demand with the margin ``scale``
 passes the pulse without slip; one that does not saturates the tyres, and the
 detector sees it then, on the straight, where braking for the curve still has
@@ -54,8 +56,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..body import MassProperties
 from ..geometry import Path
-from ..quasistatic import GRAVITY
+from ..quasistatic import GRAVITY, body_contact_forces
+from ..robot import Robot
 
 
 @dataclass(frozen=True)
@@ -66,9 +70,15 @@ class ProbeSettings:
     ----------
     scale : the test's braking over the next curve's lateral demand ``u^2 kappa`` (-): its margin
     a_min, a_max : bounds of the tested braking (m/s^2)
+    prior_use : ... and at most the braking that uses this share of the driven wheels' friction on the
+        prior floor (-): a test that nearly saturates a dry floor's tyres shows slip there too (at 4 m/s^2 the
+        paper's cart uses 0.93 of mu 0.8, and the detector then saw a patch on a dry floor)
     duration : length of one pulse (s)
     interval : pause between pulses (s)
     lookahead : a test is made only this close (m) to the next curve's entry
+    settle : ... and only if the pulse ends this long (s) before the robot reaches the entry at its speed:
+        a pulse that spills into the turn-in disturbs it (the wheels ring on their tyres, and the detector
+        saw a patch on a dry floor)
     demand_floor : curves asking at most this many g of lateral acceleration are not tested (-)
     gate : the belief at the robot must be at least this fraction of the prior (-)
     time_reserve : a test is made only while the plan ends at least this long (s) before the run's time
@@ -80,16 +90,21 @@ class ProbeSettings:
     scale: float = 1.6
     a_min: float = 1.5
     a_max: float = 4.0
+    prior_use: float = 0.5
     duration: float = 0.10
     interval: float = 0.20
     lookahead: float = 1.2
+    settle: float = 0.2
     demand_floor: float = 0.12
     gate: float = 0.95
     time_reserve: float = 2.0
     adaptation_hold: float = 0.2
 
     def __post_init__(self) -> None:
-        if not (self.scale > 0 and 0 < self.a_min <= self.a_max and self.duration > 0 and self.interval >= 0 and self.adaptation_hold >= 0):
+        if not (
+            self.scale > 0 and 0 < self.a_min <= self.a_max and 0 < self.prior_use < 1 and self.duration > 0
+            and self.interval >= 0 and self.adaptation_hold >= 0
+        ):
             raise ValueError(f"invalid traction probe settings: {self}")
 
 
@@ -100,19 +115,20 @@ class TractionProbe:
     ----------
     path
         The path driven (its straights and arcs).
-    wheel_radius
-        Wheel radius (m).
+    robot
+        The robot (its wheel radius and contact geometry).
     mu_prior
         The floor's nominal mu (-): the belief a test must still have.
     settings
         When and how hard.
     """
 
-    def __init__(self, path: Path, wheel_radius: float, mu_prior: float, settings: ProbeSettings = ProbeSettings()) -> None:
+    def __init__(self, path: Path, robot: Robot, mu_prior: float, settings: ProbeSettings = ProbeSettings()) -> None:
         self.settings = settings
         self._bounds = np.asarray(path.boundaries, dtype=float)
         self._kappa = np.abs(np.asarray(path.curvatures, dtype=float))
-        self._radius = wheel_radius
+        self._robot = robot
+        self._radius = robot.wheel_radius
         self._mu_prior = mu_prior
         self._t0 = -np.inf  # start of the last pulse (s)
         self._accel = 0.0  # its tested braking (m/s^2)
@@ -130,14 +146,30 @@ class TractionProbe:
         j = i + 1 + int(ahead[0])
         return float(self._bounds[j]) - s, float(kappa[j])
 
+    def braking_cap(self, speed: float, props: MassProperties) -> float:
+        """The braking (m/s^2) that uses ``prior_use`` of the driven wheels' friction on the prior floor.
+
+        Straight-line braking at ``speed`` (m/s) with the loads on board: the normal loads of the three-contact
+        statics (:func:`planmpc.quasistatic.body_contact_forces`, load transfer to the castor included),
+        solved for ``m a = prior_use mu_0 (N_r + N_l)`` by fixed-point steps (the loads change little with a).
+        """
+        target = self.settings.prior_use * self._mu_prior
+        a = target * GRAVITY
+        for _ in range(4):
+            f = body_contact_forces(self._robot, props.mass, props.cog, props.yaw_inertia, speed, 0.0, -a, 0.0)
+            a = target * max(float(f.n_r + f.n_l), 0.0) / props.mass
+        return a
+
     def update(
-        self, t: float, s: float, speed: float, mu_belief: float, *, slipping: bool, patch_seen: bool, time_spare: float
+        self, t: float, s: float, speed: float, mu_belief: float, props: MassProperties, *,
+        slipping: bool, patch_seen: bool, time_spare: float,
     ) -> bool:
         """One control period: start a pulse at time ``t`` (s) if one is due; True if it started.
 
         ``s`` the progress (m), ``speed`` the estimated forward speed (m/s), ``mu_belief`` the belief at the
-        robot (-), ``slipping`` the detector's verdict, ``patch_seen`` whether the belief has met a patch,
-        ``time_spare`` how long (s) before the run's time limit the plan ends.
+        robot (-), ``props`` the mass properties with the loads on board, ``slipping`` the detector's verdict,
+        ``patch_seen`` whether the belief has met a patch, ``time_spare`` how long (s) before the run's time
+        limit the plan ends.
         """
         cfg = self.settings
         if t - self._t0 < cfg.duration + cfg.interval or slipping or patch_seen or time_spare < cfg.time_reserve:
@@ -145,12 +177,13 @@ class TractionProbe:
         if mu_belief < cfg.gate * self._mu_prior:
             return False
         curve = self.next_curve(s)
-        if curve is None or curve[0] > cfg.lookahead:
+        if curve is None or curve[0] > cfg.lookahead or curve[0] < speed * (cfg.duration + cfg.settle):
             return False
         demand = speed * speed * curve[1]
         if demand <= cfg.demand_floor * GRAVITY:
             return False
-        self._t0, self._accel = t, min(max(cfg.scale * demand, cfg.a_min), cfg.a_max)
+        accel = min(max(cfg.scale * demand, cfg.a_min), cfg.a_max, self.braking_cap(speed, props))
+        self._t0, self._accel = t, accel
         self.count += 1
         return True
 
