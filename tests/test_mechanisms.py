@@ -1,6 +1,6 @@
 """Every mechanism of the combined controller has a closed-loop bound that fails without it.
 
-The cases are the bundled experiment problems and nine generated scenarios
+The cases are the bundled experiment problems and eight generated scenarios
 of the training range (family indices 1000 and up; the sweep reports 0-199).
 Each bound sits between the shipped controller's error and the error of the
 controller with one mechanism removed (measured with the ``slip_overrides``,
@@ -26,35 +26,33 @@ from planmpc.scenarios.family import load_family
 from planmpc.sim.result import SimResult
 from planmpc.sim.simulator import simulate
 
-#: Case -> bound (m) on combined's max error, seed 0. Measured (dddb15f, the traction probe): paper-course 0.053,
-#: icy-arcs 0.019, ice-on-curves-1003 0.016, -1022 0.258, -1032 0.017, -1097 0.319, -1111 0.033,
-#: wet-braking-zones-1000 0.015, mixed-1028 0.051, mixed-1053 0.240, mixed-1084 0.312.
+#: Case -> bound (m) on combined's max error, seed 0. Measured (73d4e46): paper-course 0.068, icy-arcs 0.021,
+#: ice-on-curves-1003 0.045, -1022 0.269, -1095 0.425, -1097 0.257, wet-braking-zones-1000 0.024, mixed-1040
+#: 0.212, mixed-1053 0.558, mixed-1084 0.317.
 BOUNDS = {
-    "paper-course": 0.075,
+    "paper-course": 0.095,
     "icy-arcs": 0.04,
-    "ice-on-curves-1003": 0.035,
-    "ice-on-curves-1022": 0.27,
-    "ice-on-curves-1032": 0.027,
-    "ice-on-curves-1097": 0.34,
-    "ice-on-curves-1111": 0.06,
+    "ice-on-curves-1003": 0.055,
+    "ice-on-curves-1022": 0.285,
+    "ice-on-curves-1095": 0.437,
+    "ice-on-curves-1097": 0.29,
     "wet-braking-zones-1000": 0.03,
-    "mixed-1028": 0.10,
-    "mixed-1053": 0.30,
+    "mixed-1040": 0.25,
+    "mixed-1053": 0.60,
     "mixed-1084": 0.40,
 }
 
 #: Mechanism -> (case whose bound it holds, the options that remove it). Measured without it:
 REMOVALS = {
-    "slip-growth window test": ("icy-arcs", {"slip_overrides": {"window_floor": 1e9}}),  # 0.176
-    "lateral-acceleration residual test": ("ice-on-curves-1032", {"slip_overrides": {"residual_floor": 1e9}}),  # 0.038
-    "replanning": ("icy-arcs", {"replan": False}),  # 0.117
-    "the belief's caution": ("icy-arcs", {"belief_settings": BeliefSettings(caution=0.0)}),  # 0.168
-    "the NMPC's friction rows": ("icy-arcs", {"nmpc_settings": NmpcSettings(mu_margin=100.0)}),  # 0.681
-    "the NMPC's sideslip prediction": ("ice-on-curves-1022", {"nmpc_settings": NmpcSettings(sideslip=False)}),  # 0.285
-    "slip-compensated wheel references": ("ice-on-curves-1003", {"nmpc_settings": NmpcSettings(slip_compensation=False)}),  # 0.059
-    "nominal friction in the first stages": ("ice-on-curves-1097", {"nmpc_settings": NmpcSettings(belief_stage=0)}),  # 0.367
-    "caution in the curves after a patch": ("mixed-1028", {"hazard": False}),  # 0.184
-    "the traction test before fast curves": ("ice-on-curves-1111", {"probe": False}),  # 0.101
+    "slip-growth window test": ("icy-arcs", {"slip_overrides": {"window_floor": 1e9}}),  # 0.175
+    "lateral-acceleration residual test": ("ice-on-curves-1095", {"slip_overrides": {"residual_floor": 1e9}}),  # 0.449
+    "replanning": ("icy-arcs", {"replan": False}),  # 0.062
+    "the belief's caution": ("icy-arcs", {"belief_settings": BeliefSettings(caution=0.0)}),  # 0.293
+    "the NMPC's friction rows": ("icy-arcs", {"nmpc_settings": NmpcSettings(mu_margin=100.0)}),  # 0.677
+    "the NMPC's sideslip prediction": ("ice-on-curves-1022", {"nmpc_settings": NmpcSettings(sideslip=False)}),  # 0.303
+    "slip-compensated wheel references": ("ice-on-curves-1003", {"nmpc_settings": NmpcSettings(slip_compensation=False)}),  # 0.068
+    "nominal friction in the first stages": ("ice-on-curves-1097", {"nmpc_settings": NmpcSettings(belief_stage=0)}),  # 0.323
+    "caution in the curves after a patch": ("mixed-1040", {"hazard": False}),  # 0.727
     "the nominal first stages only just after the belief changed": (
         "mixed-1084", {"nmpc_settings": NmpcSettings(belief_stage_hold=math.inf)}),  # timeout: stalls pivoting on the patch
     "the offset's linear cost far from the path": ("mixed-1053", {"nmpc_settings": NmpcSettings(offset_scale=0.0)}),  # timeout

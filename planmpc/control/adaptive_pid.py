@@ -130,14 +130,13 @@ class AdaptiveWheelPid:
         """The current estimate."""
         return self.pid.model
 
-    def step(self, r_now: float, r_next: float, omega: float, adapt: bool = True) -> float:
-        """Adapt on the newest sample (unless ``adapt`` is False), then the PID step (see :meth:`~.pid.WheelPid.step`)."""
+    def step(self, r_now: float, r_next: float, omega: float) -> float:
+        """Adapt on the newest sample, then the PID step (see :meth:`~.pid.WheelPid.step`)."""
         g, w1 = self.gain, self._w1
         sustained = g * self._v1 + self.offset * math.tanh(w1 / SIGN_SPEED)
         surplus = sustained - w1
         if (
-            adapt
-            and abs(surplus) > self._excitation
+            abs(surplus) > self._excitation
             and abs(w1) > self._min_speed
             and not self._clipped1
             and math.isfinite(omega)

@@ -5,9 +5,7 @@ they believe of the floor (:mod:`.friction_belief`):
 
 - ``combined``: slip is detected from the encoders against the
   wheel-independent body estimate (:mod:`.slip`); the belief is learned from
-  slip and grip (:class:`~.friction_belief.FrictionBelief`); before a fast
-  curve, while the floor is unproven, a short braking pulse tests whether it
-  carries the curve (:mod:`.traction_probe`);
+  slip and grip (:class:`~.friction_belief.FrictionBelief`);
 - ``nmpc``: the nominal floor everywhere, no slip detection: the ablation that
   shows what friction awareness adds;
 - ``perfect-detection``: handed each patch's true mu the instant a wheel
@@ -23,8 +21,7 @@ more than the NMPC allows; once a patch has been met, with the curves ahead
 at the speed such a patch could carry, :mod:`.curve_hazard`); solve the NMPC when due (every
 ``NmpcSettings.dt``), its friction circles at the belief stage by stage; read
 wheel-speed references off its plan at the middle of the last and of the
-next period (the encoders measure period means), less the traction test's
-pulse if one is under way; step both adaptive PIDs.
+next period (the encoders measure period means); step both adaptive PIDs.
 """
 
 from __future__ import annotations
@@ -48,7 +45,6 @@ from .nmpc.ocp import Ocp
 from .nmpc.settings import NmpcSettings, SolveMode
 from .nmpc.tracker import NmpcTracker
 from .slip import SlipDetector
-from .traction_probe import ProbeSettings, TractionProbe
 from .wheel_model import PoleDesign, WheelModel
 
 FloatArray = NDArray[np.float64]
@@ -70,7 +66,6 @@ class Telemetry(IntEnum):
     MU_STD = 10  # the belief's standard deviation at the robot (-), 0 where it has none
     V_CMD = 11  # commanded speed (m/s)
     MU_LEARNED = 12  # the slip evidence's mu where the robot is on it (-), NaN elsewhere
-    PROBE = 13  # traction tests started so far (:mod:`.traction_probe`)
 
 
 class HighLevelController(Controller):
@@ -102,8 +97,6 @@ class HighLevelController(Controller):
         Name reported by the simulator.
     hazard
         Caution in the curves ahead once a patch has been met (:mod:`.curve_hazard`); None: none.
-    probe
-        The traction test before fast curves while the floor is unproven (:mod:`.traction_probe`); None: none.
     """
 
     telemetry_names = tuple(m.name.lower() for m in Telemetry)
@@ -123,7 +116,6 @@ class HighLevelController(Controller):
         ocp: Ocp | None = None,
         name: str = "combined",
         hazard: HazardSettings | None = None,
-        probe: ProbeSettings | None = None,
     ) -> None:
         self.name = name
         self.hazard = hazard
@@ -154,7 +146,6 @@ class HighLevelController(Controller):
         self._wheel_s = [0.0, 0.0]
         self.telemetry = np.zeros(len(Telemetry))
         self._t = 0.0
-        self.probe = TractionProbe(problem.path, robot, problem.surface.mu, probe) if probe is not None else None
 
     # -- the belief and re-timing ---------------------------------------------
     def _retime(self, s: float, v: float) -> Trajectory | None:
@@ -224,20 +215,10 @@ class HighLevelController(Controller):
         half = 0.5 * self.period
         r_now = self.tracker.wheel_speeds(t - half)
         r_next = self.tracker.wheel_speeds(t + half)
-        probe = self.probe
-        if probe is not None:
-            probe.update(
-                t + half, s, est.u, belief.mu_at(s), props, slipping=slipping, patch_seen=belief.worst_seen() is not None,
-                time_spare=self.horizon - t - self.tracker.plan_time_left,
-            )
-            d_now, d_next = probe.offset(t - half), probe.offset(t + half)
-            r_now, r_next = (r_now[0] - d_now, r_now[1] - d_now), (r_next[0] - d_next, r_next[1] - d_next)
-        tel[Telemetry.PROBE] = probe.count if probe is not None else 0.0
         right, left = self.wheels
         vmax = self._vmax
-        adapt = probe is None or not probe.holds_adaptation(t)
-        v_r = sanitize_voltage(right.step(r_now[0], r_next[0], reading.omega_r, adapt), -vmax, vmax)
-        v_l = sanitize_voltage(left.step(r_now[1], r_next[1], reading.omega_l, adapt), -vmax, vmax)
+        v_r = sanitize_voltage(right.step(r_now[0], r_next[0], reading.omega_r), -vmax, vmax)
+        v_l = sanitize_voltage(left.step(r_now[1], r_next[1], reading.omega_l), -vmax, vmax)
         s = self.tracker.s
         tel[Telemetry.REF_R], tel[Telemetry.REF_L] = r_now
         tel[Telemetry.MU_EST] = belief.mu_at(s) if belief.estimates else math.nan

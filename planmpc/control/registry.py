@@ -21,7 +21,6 @@ if TYPE_CHECKING:
     from ..problem import Problem
     from .base import Controller
     from .curve_hazard import HazardSettings
-    from .traction_probe import ProbeSettings
 
 ControllerName = Literal["low", "fixed", "nmpc", "combined", "perfect-detection", "clairvoyant"]
 Builder = Callable[..., "Controller"]  # (problem, trajectory, period, horizon, **options) -> controller
@@ -90,18 +89,6 @@ def _hazard(kind: BeliefKind, option: object) -> HazardSettings | None:
     return option if isinstance(option, HazardSettings) else HazardSettings()
 
 
-def _probe(kind: BeliefKind, option: object) -> ProbeSettings | None:
-    """The traction test of a controller: the one that learns from slip has it unless ``option`` is False
-    (or its settings); the oracles know the floor and the friction-blind ablation would not learn from it."""
-    from .traction_probe import ProbeSettings
-
-    if kind != "learned" or option is False:
-        return None
-    if isinstance(option, dict):
-        return ProbeSettings(**option)
-    return option if isinstance(option, ProbeSettings) else ProbeSettings()
-
-
 def _high(kind: BeliefKind, name: str) -> Builder:
     def build(problem: Problem, trajectory: Trajectory, period: float, horizon: float, **options: object) -> Controller:
         from . import friction_belief as fb
@@ -134,7 +121,6 @@ def _high(kind: BeliefKind, name: str) -> Builder:
             planner=replan_planner if options.get("replan", True) else None, mode=mode,
             settings=settings, name=name,
             hazard=_hazard(kind, options.get("hazard", True)),
-            probe=_probe(kind, options.get("probe", True)),
         )
 
     return build
@@ -177,8 +163,7 @@ def build_controller(
     ``nmpc_settings`` (:class:`~.nmpc.settings.NmpcSettings`), ``replan`` (False: never re-time the
     reference, neither when the belief changes nor as the fallback after failed solves), ``hazard``
     (False: no caution in the curves after a patch, :mod:`.curve_hazard`; ``combined`` and
-    ``perfect-detection`` have it) and, for ``combined``, ``probe`` (False: no traction test before fast
-    curves, :mod:`.traction_probe`; or its :class:`~.traction_probe.ProbeSettings`), ``belief_settings``
+    ``perfect-detection`` have it) and, for ``combined``, ``belief_settings``
     (:class:`~.friction_belief.BeliefSettings`) and ``slip_overrides`` (fields of
     :class:`~.slip.SlipSettings` replaced in the problem's detector settings). ``fixed`` takes
     ``model_schedule`` (True: its gains follow the loads on board, :class:`~.low_level.LowLevelDesign`).
