@@ -71,11 +71,12 @@ def bundled_problems() -> dict[str, FilePath]:
 def resolve_problem(name_or_path: str | FilePath) -> FilePath:
     """The file of a problem given as a path or as a bundled problem's name.
 
+    A file of that name wins over the bundled problem; a directory of that name does not.
+
     Raises
     ------
     InputError
-        When it is neither an existing file nor a bundled name (a file of that name wins over the
-        bundled problem; a directory does not).
+        When it is neither an existing file nor a bundled name.
     """
     candidate = FilePath(name_or_path)
     if candidate.is_file():
