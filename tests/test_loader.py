@@ -10,7 +10,7 @@ import pytest
 
 from planmpc.cli import main
 from planmpc.errors import InputError
-from planmpc.loader import bundled_problems, load_problem
+from planmpc.loader import bundled_problems, load_problem, resolve_problem
 
 BASE = """
 name = "t"
@@ -242,8 +242,6 @@ def test_bad_sim_sensor_tyre_values(extra, key):
 
 def test_a_bundled_name_wins_over_a_directory_of_that_name(tmp_path, monkeypatch):
     # `planmpc experiment paper-course --out paper-course` leaves such a folder behind
-    from planmpc.loader import resolve_problem
-
     monkeypatch.chdir(tmp_path)
     (tmp_path / "paper-course").mkdir()
     assert resolve_problem("paper-course") == bundled_problems()["paper-course"]
