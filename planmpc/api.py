@@ -37,7 +37,7 @@ if TYPE_CHECKING:
 
 Profile = Literal["heuristic", "ruckig", "optimal"]
 Solver = Literal["fast", "exact"]
-ControllerName = Literal["low", "fixed", "nmpc", "combined", "perfect-detection", "clairvoyant"]
+ControllerName = Literal["low", "fixed", "nmpc", "combined", "combined-fast", "perfect-detection", "clairvoyant"]
 NmpcMode = Literal["rti", "converged", "opti"]
 
 

@@ -88,7 +88,10 @@ def documented(section: str) -> list[str]:
 
 #: (section, documented key suffix) -> the keys of the object it names (a distribution: docs/cli.md says so once).
 DISTRIBUTIONS = {
-    "sweep --json": (".max_error", ".excess", ".rms_error", ".final_error", ".wheel_error_rms", ".bounds.bound", ".bounds.pointmass"),
+    "sweep --json": (
+        ".max_error", ".excess", ".rms_error", ".final_error", ".wheel_error_rms", ".run_time", ".a_extra_time", ".bounds.bound",
+        ".bounds.pointmass",
+    ),
 }
 DISTRIBUTION_KEYS = ("p50", "p90", "p99", "max")
 

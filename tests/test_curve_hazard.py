@@ -62,3 +62,12 @@ def test_blend_moves_the_cap_towards_the_prior():
 def test_nothing_ahead_gives_the_belief_back():
     belief = Surface(0.8, (Patch(1.0, 2.0, 0.2),))
     assert curve_hazard_surface(belief, PATH, s=B2 + 0.5, v=1.0, mu_seen=0.2, mu_here=0.8) is belief
+
+
+def test_the_unproven_floor_caps_the_curves_until_a_lower_patch_is_met():
+    settings = HazardSettings(unproven=0.375)
+    assert settings.mu_hazard(None, 0.8) == pytest.approx(0.3)  # nothing met yet: the unproven floor's caution
+    assert settings.mu_hazard(0.2, 0.8) == pytest.approx(0.2)  # a worse patch met: that patch
+    assert settings.mu_hazard(0.5, 0.8) == pytest.approx(0.3)  # a milder patch does not lift the caution
+    plain = HazardSettings(unproven=None)
+    assert plain.mu_hazard(None, 0.8) is None and plain.mu_hazard(0.5, 0.8) == pytest.approx(0.5)

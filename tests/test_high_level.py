@@ -84,3 +84,28 @@ def test_replanning_grid_grows_with_long_paths():
 
     plan = replan_planner(random_problem(500, seed=2))  # more pieces than REPLAN_GRID intervals
     assert plan.ok and plan.info["grid"] > REPLAN_GRID
+
+
+def test_the_first_plan_is_cautious_in_tight_curves_while_the_floor_is_unproven():
+    from planmpc.control.registry import build_controller, default_plan
+
+    def first_plan(problem, name, horizon=None, **options):
+        traj = default_plan(name, problem).trajectory
+        limit = traj.duration + problem.sim.time_margin if horizon is None else horizon
+        return build_controller(name, problem, traj, 0.01, limit, **options).tracker.plan_trajectory, traj
+
+    fig4 = load_problem("paper-fig4")  # one curve of R = 0.75 m: mu 0.3 carries 1.5 m/s there
+    cautious, nominal = first_plan(fig4, "combined")
+    assert cautious.duration > nominal.duration + 0.2
+    s_arc = 0.5 * (fig4.path.boundaries[1] + fig4.path.boundaries[2])
+    assert float(cautious.at_s(s_arc).v) <= math.sqrt(0.3 * 0.85 * 9.81 * 0.75) + 1e-6 < float(nominal.at_s(s_arc).v)
+    plain, _ = first_plan(fig4, "combined", hazard={"unproven": None})
+    assert plain.duration == pytest.approx(nominal.duration)
+    assert first_plan(fig4, "nmpc")[0].duration == pytest.approx(nominal.duration)  # the ablation is never cautious
+    # caution spends only spare time: with a time limit too short for it, the nominal plan stays
+    tight, _ = first_plan(fig4, "combined", horizon=nominal.duration + 2.1)
+    assert tight.duration == pytest.approx(nominal.duration)
+    # gentle curves (R >= 1 m at the warehouse's speeds) cost nothing
+    warehouse = load_problem("warehouse")
+    w_cautious, w_nominal = first_plan(warehouse, "combined")
+    assert w_cautious.duration == pytest.approx(w_nominal.duration, abs=1e-6)

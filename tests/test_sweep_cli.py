@@ -55,6 +55,13 @@ def test_a_small_sweep_writes_every_run_its_bound_the_summary_and_the_figures(sm
         assert set(cs["max_error"]) == {"p50", "p90", "p99", "max"}
         assert cs["max_error"]["max"] == pytest.approx(max(r["result"]["error"]["max"] for r in lines if r["controller"] == c))
     assert fam["pairs"][0]["a"] == "nmpc" and fam["pairs"][0]["cases"] == 2
+    # what accuracy costs in time: each controller's completed run times, and the pair's difference per case
+    times = {c: {r["problem"]: r["result"]["time"] for r in lines if r["controller"] == c and r["result"]["completed"]} for c in ("nmpc", "combined")}
+    both = sorted(set(times["nmpc"]) & set(times["combined"]))
+    extra = fam["pairs"][0]["a_extra_time"]
+    if both:
+        assert extra["mean"] == pytest.approx(sum(times["nmpc"][k] - times["combined"][k] for k in both) / len(both))
+        assert fam["controllers"]["nmpc"]["run_time"]["max"] == pytest.approx(max(times["nmpc"].values()))
     assert summary["sweep"]["ran"] == 4 and summary["sweep"]["requested"] == 4
     assert json.loads((out / "summary.json").read_text()) == summary
     for name in ("summary.md", "max_error_cdf.png", "worst-ice-on-curves.png"):

@@ -26,6 +26,18 @@ time: the controller (:class:`.high_level.HighLevelController`) takes the
 cautious plan only when it still ends ``time_reserve`` before the run's time
 limit, and plans on the belief alone otherwise.
 
+Before any patch has been met the floor is unproven: a patch may begin at
+the very next curve's entry, where (above) it is found too late. So, unless
+``unproven`` is None, the controller plans its first plan the same way as if a
+patch of ``unproven`` times the prior mu had been met already (the lowest of
+that and the patches met is the hazard's mu from then on). On the families of
+generated scenarios most of combined's remaining error was speed in tight
+curves entered on ice found at the entry; this caution costs time only in
+curves tighter than what ``unproven * mu_0`` carries (``sqrt(mu g R)``: 1.7 m/s
+at R = 1 m for mu 0.3) and only while the time reserve allows it. It is a choice
+of path accuracy over speed, which the planners' optimum (how fast the robot
+*can* drive the path) does not make.
+
 Assumptions: a point-mass estimate of the hazard speed (``sqrt(mu g R)``) is
 used only to judge whether a curve is far enough ahead; the plan itself comes
 from the optimal planner on the resulting floor, with its full traction model.
@@ -52,12 +64,24 @@ class HazardSettings:
     margin : extra distance (m) before a curve's entry that the braking must leave
     time_reserve : the cautious plan is taken only if it ends this long (s) before the run's time limit;
         otherwise the belief's plan (caution spends spare time, never the time a recovery may need)
+    unproven : before (and after) any patch has been met, the curves are also capped at this fraction of
+        the prior mu (-); None: no caution until a patch is met. The default, 0.375, is mu 0.3 on a floor of
+        0.8 (chosen on training scenarios of the generated families; see the README's robustness section)
     """
 
     blend: float = 0.0
     brake_share: float = 0.5
     margin: float = 0.5
     time_reserve: float = 2.0
+    unproven: float | None = 0.375
+
+    def mu_hazard(self, mu_seen: float | None, mu_prior: float) -> float | None:
+        """The mu the curves ahead are planned for: the lowest of the patches met (``mu_seen``, None before any)
+        and, unless ``unproven`` is None, ``unproven * mu_prior`` (the floor not yet proven); None: no caution."""
+        caution = None if self.unproven is None else self.unproven * mu_prior
+        if mu_seen is None:
+            return caution
+        return mu_seen if caution is None else min(mu_seen, caution)
 
 
 def curve_hazard_surface(

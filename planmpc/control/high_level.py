@@ -17,8 +17,9 @@ Per control period (the low level's rate): update the body estimate with the
 IMU and the pose; detect slip and update the belief; whenever the belief
 changes, re-time the rest of the path on it (the velocity plan the NMPC
 prefers; planned at the NMPC's own friction margin, so that it asks for no
-more than the NMPC allows; once a patch has been met, with the curves ahead
-at the speed such a patch could carry, :mod:`.curve_hazard`); solve the NMPC when due (every
+more than the NMPC allows; with the curves ahead at the speed a patch could
+carry, the worst met so far or, while the floor is unproven, a cautious
+fraction of the prior, :mod:`.curve_hazard`); solve the NMPC when due (every
 ``NmpcSettings.dt``), its friction circles at the belief stage by stage; read
 wheel-speed references off its plan at the middle of the last and of the
 next period (the encoders measure period means); step both adaptive PIDs.
@@ -96,7 +97,8 @@ class HighLevelController(Controller):
     name
         Name reported by the simulator.
     hazard
-        Caution in the curves ahead once a patch has been met (:mod:`.curve_hazard`); None: none.
+        Caution in the curves ahead (:mod:`.curve_hazard`): once a patch has been met and, unless its
+        ``unproven`` is None, from the start (the first plan is re-timed through it); None: none.
     """
 
     telemetry_names = tuple(m.name.lower() for m in Telemetry)
@@ -146,6 +148,11 @@ class HighLevelController(Controller):
         self._wheel_s = [0.0, 0.0]
         self.telemetry = np.zeros(len(Telemetry))
         self._t = 0.0
+        if planner is not None and hazard is not None and hazard.unproven is not None and belief.estimates:
+            # The floor is unproven at the start: the first plan through the curve hazard (not counted as a replan).
+            first = self._plan_on_belief(0.0, problem.v_start)
+            if first is not None:
+                self.tracker.set_plan(first)
 
     # -- the belief and re-timing ---------------------------------------------
     def _retime(self, s: float, v: float) -> Trajectory | None:
@@ -153,9 +160,13 @@ class HighLevelController(Controller):
         if self.planner is None:
             return None
         self.replans += 1
+        return self._plan_on_belief(s, v)
+
+    def _plan_on_belief(self, s: float, v: float) -> Trajectory | None:
+        assert self.planner is not None
         surface = self.belief.surface()
         margin = self.settings.mu_margin
-        worst = self.belief.worst_seen() if self.hazard is not None else None
+        worst = self.hazard.mu_hazard(self.belief.worst_seen(), self.problem.surface.mu) if self.hazard is not None else None
         if worst is not None and self.hazard is not None:
             cautious = curve_hazard_surface(surface, self.problem.path, s, v, worst, self.belief.mu_at(s), self.hazard)
             if cautious is not surface:

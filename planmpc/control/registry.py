@@ -78,18 +78,20 @@ def _margin(surface: Surface) -> Surface:
 BeliefKind = Literal["learned", "nominal", "touch", "clairvoyant"]
 
 
-def _hazard(kind: BeliefKind, option: object) -> HazardSettings | None:
-    """The curve hazard of a controller: the learning ones have it unless ``option`` is False (or its settings)."""
+def _hazard(kind: BeliefKind, option: object, unproven: bool = True) -> HazardSettings | None:
+    """The curve hazard of a controller: the learning ones have it unless ``option`` is False (or its settings);
+    ``unproven`` False drops the caution before a patch is met from the default settings."""
     from .curve_hazard import HazardSettings
 
     if kind not in ("learned", "touch") or option is False:
         return None
+    default = HazardSettings() if unproven else HazardSettings(unproven=None)
     if isinstance(option, dict):
-        return HazardSettings(**option)
-    return option if isinstance(option, HazardSettings) else HazardSettings()
+        return dataclasses.replace(default, **option)
+    return option if isinstance(option, HazardSettings) else default
 
 
-def _high(kind: BeliefKind, name: str) -> Builder:
+def _high(kind: BeliefKind, name: str, unproven: bool = True) -> Builder:
     def build(problem: Problem, trajectory: Trajectory, period: float, horizon: float, **options: object) -> Controller:
         from . import friction_belief as fb
         from .high_level import HighLevelController
@@ -120,14 +122,17 @@ def _high(kind: BeliefKind, name: str) -> Builder:
             problem, trajectory, period, horizon, belief=belief, detector=detector,
             planner=replan_planner if options.get("replan", True) else None, mode=mode,
             settings=settings, name=name,
-            hazard=_hazard(kind, options.get("hazard", True)),
+            hazard=_hazard(kind, options.get("hazard", True), unproven),
         )
 
     return build
 
 
 #: High-level controllers and the plan each starts from.
-_FIRST_PLAN = {"nmpc": nominal_floor_plan, "combined": nominal_floor_plan, "perfect-detection": nominal_floor_plan, "clairvoyant": true_floor_plan}
+_FIRST_PLAN = {
+    "nmpc": nominal_floor_plan, "combined": nominal_floor_plan, "combined-fast": nominal_floor_plan,
+    "perfect-detection": nominal_floor_plan, "clairvoyant": true_floor_plan,
+}
 
 
 def default_plan(name: str, problem: Problem) -> VelocityPlan:
@@ -144,7 +149,16 @@ CONTROLLERS: dict[str, tuple[Builder, str]] = {
     "low": (_low, "the paper's low level: self-tuning pole-placement PID per wheel on the heuristic profile, no position feedback"),
     "fixed": (_fixed, "the same wheel-speed loops with PID gains fixed for the nominal robot (for comparison)"),
     "nmpc": (_high("nominal", "nmpc"), "path-following NMPC over the adaptive PIDs at the nominal mu, no slip detection (the ablation)"),
-    "combined": (_high("learned", "combined"), "NMPC + adaptive PIDs + slip detection and a friction belief learned from slip and grip"),
+    "combined": (
+        _high("learned", "combined"),
+        "NMPC + adaptive PIDs + slip detection and a friction belief learned from slip and grip; tight curves driven "
+        "at what a patch could carry until the floor proves itself",
+    ),
+    "combined-fast": (
+        _high("learned", "combined-fast", unproven=False),
+        "combined without caution on the unproven floor: full speed in every curve until a patch is met (faster, "
+        "less accurate where a patch waits at a curve)",
+    ),
     "perfect-detection": (
         _high("touch", "perfect-detection"),
         "combined handed each patch's true mu the instant a wheel touches it (isolates detection delay from reaction)",
@@ -162,8 +176,9 @@ def build_controller(
     The high level takes ``nmpc_mode`` (a :class:`~.nmpc.settings.SolveMode` value),
     ``nmpc_settings`` (:class:`~.nmpc.settings.NmpcSettings`), ``replan`` (False: never re-time the
     reference, neither when the belief changes nor as the fallback after failed solves), ``hazard``
-    (False: no caution in the curves after a patch, :mod:`.curve_hazard`; ``combined`` and
-    ``perfect-detection`` have it) and, for ``combined``, ``belief_settings``
+    (False: no caution in the curves, :mod:`.curve_hazard`; a dict: fields of its
+    :class:`~.curve_hazard.HazardSettings` replaced; ``combined`` and ``perfect-detection`` have it,
+    ``combined-fast`` without the ``unproven`` floor's caution) and, for ``combined``, ``belief_settings``
     (:class:`~.friction_belief.BeliefSettings`) and ``slip_overrides`` (fields of
     :class:`~.slip.SlipSettings` replaced in the problem's detector settings). ``fixed`` takes
     ``model_schedule`` (True: its gains follow the loads on board, :class:`~.low_level.LowLevelDesign`).

@@ -55,6 +55,7 @@ def controller_summary(records: Sequence[dict[str, Any]]) -> dict[str, Any]:
         "rms_error": distribution([x["error"]["rms"] for x in res]),
         "final_error": distribution([x["error"]["final"] for x in res]),
         "wheel_error_rms": distribution([x.get("wheel_error_rms") for x in res]),
+        "run_time": distribution([x["time"] for x in res if x["completed"]]),
         "mpc": {
             "runs": len(mpc),
             "median_ms": float(np.median([m["median_ms"] for m in mpc])) if mpc else None,
@@ -68,13 +69,17 @@ def controller_summary(records: Sequence[dict[str, Any]]) -> dict[str, Any]:
 
 
 def pair_wins(records: Sequence[dict[str, Any]], controllers: Sequence[str]) -> list[dict[str, Any]]:
-    """For each pair (a, b): the share of (scenario, seed) cases where each has the lower max error by > 1 cm."""
+    """For each pair (a, b): the share of (scenario, seed) cases where each has the lower max error by > 1 cm,
+    and ``a_extra_time``: the distribution (and mean) of a's run time minus b's (s) where both completed."""
     by_case: dict[tuple[str, int], dict[str, float]] = defaultdict(dict)
     wheel: dict[tuple[str, int], dict[str, float]] = defaultdict(dict)
+    finished: dict[tuple[str, int], dict[str, float]] = defaultdict(dict)
     for r in records:
         if _ok(r):
             case = (r["problem"], int(r["seed"]))
             by_case[case][r["controller"]] = r["result"]["error"]["max"]
+            if r["result"]["completed"]:
+                finished[case][r["controller"]] = r["result"]["time"]
             if r["result"].get("wheel_error_rms") is not None:
                 wheel[case][r["controller"]] = r["result"]["wheel_error_rms"]
     out = []
@@ -85,6 +90,7 @@ def pair_wins(records: Sequence[dict[str, Any]], controllers: Sequence[str]) -> 
             a_wins = sum(1 for ea, eb in pairs if ea < eb - WIN_MARGIN)
             b_wins = sum(1 for ea, eb in pairs if eb < ea - WIN_MARGIN)
             wheels = [(c[a], c[b]) for c in wheel.values() if a in c and b in c]
+            extra = [c[a] - c[b] for c in finished.values() if a in c and b in c]
             out.append({
                 "a": a,
                 "b": b,
@@ -93,6 +99,7 @@ def pair_wins(records: Sequence[dict[str, Any]], controllers: Sequence[str]) -> 
                 "b_wins": b_wins / n if n else None,
                 "ties": (n - a_wins - b_wins) / n if n else None,
                 "a_tracks_wheels_better": sum(1 for wa, wb in wheels if wa < wb) / len(wheels) if wheels else None,
+                "a_extra_time": distribution(extra) | {"mean": float(np.mean(extra)) if extra else None},
             })
     return out
 
@@ -152,7 +159,7 @@ def _oriented(pairs: Sequence[dict[str, Any]], name: str) -> list[dict[str, Any]
         if p["a"] == name:
             out.append({**p, "a_loses": p["b_wins"]})
         else:
-            out.append({**p, "a": name, "b": p["a"], "a_wins": p["b_wins"], "a_loses": p["a_wins"]})
+            out.append({**p, "a": name, "b": p["a"], "a_wins": p["b_wins"], "a_loses": p["a_wins"], "a_extra_time": None})
     return out
 
 
@@ -177,29 +184,36 @@ def summary_markdown(summary: dict[str, Any], command: str | None = None) -> str
             f"{b['beaten']} runs beat their bound by more than {1000 * BOUND_TOLERANCE:g} mm.",
             "",
             "| controller | runs | completed | max error p50 / p90 / p99 / max (m) | excess over bound p50 / p90 / max (m) "
-            "| RMS p50 / p90 (m) | final p50 / p90 (m) | MPC median / p95 ms | failures | fallbacks |",
-            "|---|---:|---:|---|---|---|---|---|---:|---:|",
+            "| RMS p50 / p90 (m) | final p50 / p90 (m) | time p50 / p90 (s) | MPC median / p95 ms | failures | fallbacks |",
+            "|---|---:|---:|---|---|---|---|---|---|---:|---:|",
         ]
         for c, cs in s["controllers"].items():
             if not cs["runs"]:
                 continue
             me, ex, rms, fin, mpc = cs["max_error"], cs["excess"], cs["rms_error"], cs["final_error"], cs["mpc"]
+            rt = cs["run_time"]
             rate = cs["completed_rate"]
             lines.append(
                 f"| {c} | {cs['runs']} | {_fmt(rate, '.1%') if rate is not None else ''} | "
                 f"{_fmt(me['p50'])} / {_fmt(me['p90'])} / {_fmt(me['p99'])} / {_fmt(me['max'])} | "
                 f"{_fmt(ex['p50'])} / {_fmt(ex['p90'])} / {_fmt(ex['max'])} | {_fmt(rms['p50'])} / {_fmt(rms['p90'])} | "
-                f"{_fmt(fin['p50'])} / {_fmt(fin['p90'])} | "
+                f"{_fmt(fin['p50'])} / {_fmt(fin['p90'])} | {_fmt(rt['p50'], '.2f')} / {_fmt(rt['p90'], '.2f')} | "
                 f"{_fmt(mpc['median_ms'], '.2f')}{' / ' + _fmt(mpc['p95_ms'], '.2f') if mpc['runs'] else ''} | "
                 f"{mpc['failures'] if mpc['runs'] else ''} | {mpc['fallbacks'] if mpc['runs'] else ''} |"
             )
         if s["pairs"]:
-            lines += ["", "| a | b | cases | a better by > 1 cm | b better by > 1 cm | within 1 cm |", "|---|---|---:|---:|---:|---:|"]
+            lines += [
+                "",
+                "| a | b | cases | a better by > 1 cm | b better by > 1 cm | within 1 cm | a's extra time mean / p50 / p90 (s) |",
+                "|---|---|---:|---:|---:|---:|---|",
+            ]
             for p in s["pairs"]:
                 if p["cases"]:
+                    xt = p.get("a_extra_time") or {}
                     lines.append(
                         f"| {p['a']} | {p['b']} | {p['cases']} | {_fmt(p['a_wins'], '.1%')} | {_fmt(p['b_wins'], '.1%')} | "
-                        f"{_fmt(p['ties'], '.1%')} |"
+                        f"{_fmt(p['ties'], '.1%')} | {_fmt(xt.get('mean'), '+.2f')} / {_fmt(xt.get('p50'), '+.2f')} / "
+                        f"{_fmt(xt.get('p90'), '+.2f')} |"
                     )
             for p in s["pairs"]:
                 if {p["a"], p["b"]} == {"low", "fixed"} and p.get("a_tracks_wheels_better") is not None:
