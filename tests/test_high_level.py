@@ -102,6 +102,7 @@ def test_the_first_plan_is_cautious_in_tight_curves_while_the_floor_is_unproven(
     plain, _ = first_plan(fig4, "combined", hazard={"unproven": None})
     assert plain.duration == pytest.approx(nominal.duration)
     assert first_plan(fig4, "nmpc")[0].duration == pytest.approx(nominal.duration)  # the ablation is never cautious
+    assert first_plan(fig4, "combined-fast")[0].duration == pytest.approx(nominal.duration)  # combined without it
     # caution spends only spare time: with a time limit too short for it, the nominal plan stays
     tight, _ = first_plan(fig4, "combined", horizon=nominal.duration + 2.1)
     assert tight.duration == pytest.approx(nominal.duration)

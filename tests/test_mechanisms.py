@@ -26,36 +26,35 @@ from planmpc.scenarios.family import load_family
 from planmpc.sim.result import SimResult
 from planmpc.sim.simulator import simulate
 
-#: Case -> bound (m) on combined's max error, seed 0. Measured (73d4e46): paper-course 0.068, icy-arcs 0.021,
-#: ice-on-curves-1003 0.045, -1022 0.269, -1095 0.425, -1097 0.257, wet-braking-zones-1000 0.024, mixed-1040
-#: 0.212, mixed-1053 0.558, mixed-1084 0.317.
+#: Case -> bound (m) on combined's max error, seed 0. Measured (6efe183): paper-course 0.060, icy-arcs 0.021,
+#: ice-on-curves-1001 0.150, -1003 0.029, -1097 0.030, wet-braking-zones-1000 0.024, mixed-1040 0.152,
+#: mixed-1084 0.276.
 BOUNDS = {
-    "paper-course": 0.095,
+    "paper-course": 0.08,
     "icy-arcs": 0.04,
-    "ice-on-curves-1003": 0.055,
-    "ice-on-curves-1022": 0.285,
-    "ice-on-curves-1095": 0.437,
-    "ice-on-curves-1097": 0.29,
+    "ice-on-curves-1001": 0.175,
+    "ice-on-curves-1003": 0.04,
+    "ice-on-curves-1097": 0.045,
     "wet-braking-zones-1000": 0.03,
-    "mixed-1040": 0.25,
-    "mixed-1053": 0.60,
-    "mixed-1084": 0.40,
+    "mixed-1040": 0.20,
+    "mixed-1084": 0.35,
 }
 
 #: Mechanism -> (case whose bound it holds, the options that remove it). Measured without it:
 REMOVALS = {
-    "slip-growth window test": ("icy-arcs", {"slip_overrides": {"window_floor": 1e9}}),  # 0.175
-    "lateral-acceleration residual test": ("ice-on-curves-1095", {"slip_overrides": {"residual_floor": 1e9}}),  # 0.449
+    "slip-growth window test": ("icy-arcs", {"slip_overrides": {"window_floor": 1e9}}),  # timeout (0.166)
+    "lateral-acceleration residual test": ("ice-on-curves-1001", {"slip_overrides": {"residual_floor": 1e9}}),  # 0.202
     "replanning": ("icy-arcs", {"replan": False}),  # 0.062
-    "the belief's caution": ("icy-arcs", {"belief_settings": BeliefSettings(caution=0.0)}),  # 0.293
+    "the belief's caution": ("icy-arcs", {"belief_settings": BeliefSettings(caution=0.0)}),  # 0.199
     "the NMPC's friction rows": ("icy-arcs", {"nmpc_settings": NmpcSettings(mu_margin=100.0)}),  # 0.677
-    "the NMPC's sideslip prediction": ("ice-on-curves-1022", {"nmpc_settings": NmpcSettings(sideslip=False)}),  # 0.303
-    "slip-compensated wheel references": ("ice-on-curves-1003", {"nmpc_settings": NmpcSettings(slip_compensation=False)}),  # 0.068
-    "nominal friction in the first stages": ("ice-on-curves-1097", {"nmpc_settings": NmpcSettings(belief_stage=0)}),  # 0.323
+    "the NMPC's sideslip prediction": ("ice-on-curves-1003", {"nmpc_settings": NmpcSettings(sideslip=False)}),  # 0.052
+    "slip-compensated wheel references": ("ice-on-curves-1003", {"nmpc_settings": NmpcSettings(slip_compensation=False)}),  # 0.053
+    "nominal friction in the first stages": ("ice-on-curves-1097", {"nmpc_settings": NmpcSettings(belief_stage=0)}),  # 0.063
     "caution in the curves after a patch": ("mixed-1040", {"hazard": False}),  # 0.727
+    "caution in the curves while the floor is unproven": ("ice-on-curves-1097", {"hazard": {"unproven": None}}),  # 0.257
     "the nominal first stages only just after the belief changed": (
         "mixed-1084", {"nmpc_settings": NmpcSettings(belief_stage_hold=math.inf)}),  # timeout: stalls pivoting on the patch
-    "the offset's linear cost far from the path": ("mixed-1053", {"nmpc_settings": NmpcSettings(offset_scale=0.0)}),  # timeout
+    "the offset's linear cost far from the path": ("mixed-1040", {"nmpc_settings": NmpcSettings(offset_scale=0.0)}),  # timeout
 }
 
 
