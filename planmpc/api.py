@@ -154,6 +154,7 @@ def simulate(
     plan: VelocityPlan | None = None,
     nmpc_mode: NmpcMode = "rti",
     progress: Callable[[float, float], None] | None = None,
+    caution: float | None | Literal["default"] = "default",
 ) -> SimResult:
     """One closed-loop run on planmpc's plant, as ``planmpc simulate`` (same default controller: ``combined``).
 
@@ -162,7 +163,8 @@ def simulate(
     problem
         The problem.
     controller
-        ``"low"``, ``"fixed"``, ``"nmpc"`` or ``"combined"``.
+        ``"low"``, ``"fixed"``, ``"nmpc"``, ``"combined"`` (default), ``"combined-fast"``,
+        ``"perfect-detection"`` or ``"clairvoyant"``.
     seed
         Seed of the sensor noise.
     plan
@@ -172,6 +174,11 @@ def simulate(
         How the NMPC solves: ``"rti"``, ``"converged"`` or ``"opti"``.
     progress
         Called as ``progress(t, t_limit)`` every 10 simulated seconds.
+    caution
+        For ``combined`` and ``perfect-detection``: until the floor has shown a patch, curves are planned
+        at the speed ``caution`` times the nominal mu carries (-; the default 0.375, i.e. mu 0.3 on a floor
+        of 0.8; None: full speed until a patch is met, as ``combined-fast``). Lower is slower in tight
+        curves and safer where ice may wait at a curve's entry; ignored by the other controllers.
 
     Returns
     -------
@@ -186,7 +193,12 @@ def simulate(
     """
     from .sim.simulator import simulate as _simulate
 
-    return _simulate(problem, controller, seed, plan, progress=progress, controller_options={"nmpc_mode": nmpc_mode})
+    options: dict[str, object] = {"nmpc_mode": nmpc_mode}
+    if caution != "default" and controller in ("combined", "perfect-detection"):
+        if caution is not None and not (isinstance(caution, (int, float)) and 0.0 < caution <= 1.0):
+            raise ValueError(f"caution must be a fraction in (0, 1] of the nominal mu or None, got {caution!r}")
+        options["hazard"] = {"unproven": None if caution is None else float(caution)}
+    return _simulate(problem, controller, seed, plan, progress=progress, controller_options=options)
 
 
 def run_experiment(problem: Problem, *, seed: int = 0, progress: Callable[[str], None] | None = None) -> ExperimentResult:
