@@ -191,13 +191,12 @@ def simulate(
     planmpc.sim.simulator.NoPlan
         When the reference planner finds no trajectory.
     """
+    from .control.registry import caution_options
     from .sim.simulator import simulate as _simulate
 
     options: dict[str, object] = {"nmpc_mode": nmpc_mode}
-    if caution != "default" and controller in ("combined", "perfect-detection"):
-        if caution is not None and not (isinstance(caution, (int, float)) and 0.0 < caution <= 1.0):
-            raise ValueError(f"caution must be a fraction in (0, 1] of the nominal mu or None, got {caution!r}")
-        options["hazard"] = {"unproven": None if caution is None else float(caution)}
+    if caution != "default":
+        options |= caution_options(controller, caution)
     return _simulate(problem, controller, seed, plan, progress=progress, controller_options=options)
 
 

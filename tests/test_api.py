@@ -161,11 +161,16 @@ def test_the_controller_type_names_every_controller_the_registry_builds():
     assert get_args(ControllerName) == CONTROLLER_NAMES
 
 
-def test_simulate_caution_none_is_combined_fast_and_bad_caution_is_refused():
+def test_simulate_caution_none_is_combined_fast_and_bad_caution_is_refused(capsys):
+    import json
+
     problem = planmpc.load_problem("paper-fig4")
     bold = planmpc.simulate(problem, caution=None)
     fast = planmpc.simulate(problem, controller="combined-fast")
     assert bold.error_max == fast.error_max and bold.time == fast.time
+    assert main(["simulate", "paper-fig4", "--caution", "none", "--json", "-q"]) == 0  # the same from the CLI
+    cli = json.loads(capsys.readouterr().out)
+    assert cli["error"] == bold.as_dict()["error"] and cli["time"] == bold.time
     for bad in (0.0, 1.5, "half"):
         with pytest.raises(ValueError, match="caution"):
             planmpc.simulate(problem, caution=bad)  # type: ignore[arg-type]

@@ -18,11 +18,14 @@ def cmd_simulate(args: argparse.Namespace) -> int:
 
     plot = plot_target(args)
     csv = csv_target(args)
+    from ..control.registry import caution_options
+
     problem = load_problem(args.problem)
+    options: dict[str, object] = {"nmpc_mode": args.nmpc_mode}
+    if args.caution != "default":
+        options |= caution_options(args.controller, args.caution)  # a float or None once parsed
     try:
-        result = simulate(
-            problem, args.controller, seed=args.seed, progress=_progress, controller_options={"nmpc_mode": args.nmpc_mode}
-        )
+        result = simulate(problem, args.controller, seed=args.seed, progress=_progress, controller_options=options)
     except NoPlan as exc:
         raise Infeasible(f"{problem.name}: no trajectory to follow: {exc}") from None
     if csv is not None:
@@ -40,6 +43,20 @@ def cmd_simulate(args: argparse.Namespace) -> int:
     return 0
 
 
+def parse_caution(text: str) -> float | None | str:
+    """``--caution``: a fraction in (0, 1], ``none``, or ``default`` (the controller's own)."""
+    word = text.strip().lower()
+    if word in ("none", "default"):
+        return None if word == "none" else "default"
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a fraction in (0, 1] of the nominal mu, or none, got {text!r}") from None
+    if not 0.0 < value <= 1.0:
+        raise argparse.ArgumentTypeError(f"expected a fraction in (0, 1] of the nominal mu, or none, got {text!r}")
+    return value
+
+
 def register(sub: argparse._SubParsersAction) -> None:
     from ..control.registry import CONTROLLERS
 
@@ -51,6 +68,12 @@ def register(sub: argparse._SubParsersAction) -> None:
         help=f"the controller (default combined). {described}",
     )
     add_seed(p)
+    p.add_argument(
+        "--caution", type=parse_caution, default="default", metavar="F",
+        help="combined, perfect-detection: until the floor has shown a patch, plan the curves at the speed F times "
+        "the nominal mu carries (default: 0.375; none: full speed until a patch is met, as combined-fast); "
+        "ignored by the other controllers",
+    )
     p.add_argument(
         "--nmpc-mode",
         choices=("rti", "converged", "opti"),

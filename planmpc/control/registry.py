@@ -128,6 +128,29 @@ def _high(kind: BeliefKind, name: str, unproven: bool = True) -> Builder:
     return build
 
 
+#: The controllers that take the unproven floor's caution (``caution_options``).
+CAUTIOUS: tuple[str, ...] = ("combined", "perfect-detection")
+
+
+def caution_options(controller: str, caution: float | None) -> dict[str, object]:
+    """The builder options that set the unproven floor's caution of ``controller`` to ``caution``.
+
+    ``caution`` is the fraction of the nominal mu the curves are planned for until a patch has been met
+    (:class:`~.curve_hazard.HazardSettings` ``unproven``), None for none (``combined-fast``). Empty for the
+    controllers without it.
+
+    Raises
+    ------
+    ValueError
+        Unless ``caution`` is None or a number in (0, 1].
+    """
+    if caution is not None and (isinstance(caution, bool) or not isinstance(caution, (int, float)) or not 0.0 < caution <= 1.0):
+        raise ValueError(f"caution must be a fraction in (0, 1] of the nominal mu or None, got {caution!r}")
+    if controller not in CAUTIOUS:
+        return {}
+    return {"hazard": {"unproven": None if caution is None else float(caution)}}
+
+
 #: High-level controllers and the plan each starts from.
 _FIRST_PLAN = {
     "nmpc": nominal_floor_plan, "combined": nominal_floor_plan, "combined-fast": nominal_floor_plan,
