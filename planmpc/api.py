@@ -170,6 +170,10 @@ def simulate(
     plan
         The reference to follow (default: the heuristic profile for
         ``low``/``fixed``, the optimum on the nominal floor for the others).
+        ``combined`` and ``perfect-detection`` take it as their first speed
+        preference and at once re-time the path on their belief with the
+        unproven floor's caution (``caution=None`` keeps it as given until
+        their friction belief first changes), and again whenever the belief changes.
     nmpc_mode
         How the NMPC solves: ``"rti"``, ``"converged"`` or ``"opti"``.
     progress

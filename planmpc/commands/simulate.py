@@ -13,13 +13,12 @@ def _progress(t: float, limit: float) -> None:
 
 
 def cmd_simulate(args: argparse.Namespace) -> int:
+    from ..control.registry import caution_options
     from ..loader import load_problem
     from ..sim.simulator import NoPlan, simulate
 
     plot = plot_target(args)
     csv = csv_target(args)
-    from ..control.registry import caution_options
-
     problem = load_problem(args.problem)
     options: dict[str, object] = {"nmpc_mode": args.nmpc_mode}
     if args.caution != "default":
