@@ -59,9 +59,9 @@ def test_a_small_sweep_writes_every_run_its_bound_the_summary_and_the_figures(sm
     times = {c: {r["problem"]: r["result"]["time"] for r in lines if r["controller"] == c and r["result"]["completed"]} for c in ("nmpc", "combined")}
     both = sorted(set(times["nmpc"]) & set(times["combined"]))
     extra = fam["pairs"][0]["a_extra_time"]
-    if both:
-        assert extra["mean"] == pytest.approx(sum(times["nmpc"][k] - times["combined"][k] for k in both) / len(both))
-        assert fam["controllers"]["nmpc"]["run_time"]["max"] == pytest.approx(max(times["nmpc"].values()))
+    assert both, "both controllers finish these two scenarios"
+    assert extra["mean"] == pytest.approx(sum(times["nmpc"][k] - times["combined"][k] for k in both) / len(both))
+    assert fam["controllers"]["nmpc"]["run_time"]["max"] == pytest.approx(max(times["nmpc"].values()))
     assert summary["sweep"]["ran"] == 4 and summary["sweep"]["requested"] == 4
     assert json.loads((out / "summary.json").read_text()) == summary
     for name in ("summary.md", "max_error_cdf.png", "worst-ice-on-curves.png"):

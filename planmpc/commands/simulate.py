@@ -44,16 +44,15 @@ def cmd_simulate(args: argparse.Namespace) -> int:
 
 def parse_caution(text: str) -> float | None | str:
     """``--caution``: a fraction in (0, 1], ``none``, or ``default`` (the controller's own)."""
+    from ..control.registry import checked_caution
+
     word = text.strip().lower()
     if word in ("none", "default"):
         return None if word == "none" else "default"
     try:
-        value = float(text)
+        return checked_caution(float(text))
     except ValueError:
         raise argparse.ArgumentTypeError(f"expected a fraction in (0, 1] of the nominal mu, or none, got {text!r}") from None
-    if not 0.0 < value <= 1.0:
-        raise argparse.ArgumentTypeError(f"expected a fraction in (0, 1] of the nominal mu, or none, got {text!r}")
-    return value
 
 
 def register(sub: argparse._SubParsersAction) -> None:

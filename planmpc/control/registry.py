@@ -144,11 +144,17 @@ def caution_options(controller: str, caution: float | None) -> dict[str, object]
     ValueError
         Unless ``caution`` is None or a number in (0, 1].
     """
-    if caution is not None and (isinstance(caution, bool) or not isinstance(caution, (int, float)) or not 0.0 < caution <= 1.0):
-        raise ValueError(f"caution must be a fraction in (0, 1] of the nominal mu or None, got {caution!r}")
-    if controller not in CAUTIOUS:
-        return {}
-    return {"hazard": {"unproven": None if caution is None else float(caution)}}
+    caution = checked_caution(caution)
+    return {"hazard": {"unproven": caution}} if controller in CAUTIOUS else {}
+
+
+def checked_caution(caution: object) -> float | None:
+    """``caution`` as a float in (0, 1], or None; ValueError otherwise (the one check of the CLI and the API)."""
+    if caution is None:
+        return None
+    if isinstance(caution, bool) or not isinstance(caution, (int, float)) or not 0.0 < caution <= 1.0:
+        raise ValueError(f"caution must be a fraction in (0, 1] of the nominal mu, or none, got {caution!r}")
+    return float(caution)
 
 
 #: High-level controllers and the plan each starts from.
