@@ -103,9 +103,16 @@ def test_the_first_plan_is_cautious_in_tight_curves_while_the_floor_is_unproven(
     assert plain.duration == pytest.approx(nominal.duration)
     assert first_plan(fig4, "nmpc")[0].duration == pytest.approx(nominal.duration)  # the ablation is never cautious
     assert first_plan(fig4, "combined-fast")[0].duration == pytest.approx(nominal.duration)  # combined without it
-    # caution spends only spare time: with a time limit too short for it, the nominal plan stays
-    tight, _ = first_plan(fig4, "combined", horizon=nominal.duration + 2.1)
-    assert tight.duration == pytest.approx(nominal.duration)
+    # caution spends only spare time (the 2 s reserve kept): with no time to spare the nominal plan stays ...
+    none_spare, _ = first_plan(fig4, "combined", horizon=nominal.duration + 2.0)
+    assert none_spare.duration == pytest.approx(nominal.duration)
+    # ... and with less than the full caution needs, the curve's cap is raised until the plan fits
+    spare = 0.5 * (cautious.duration - nominal.duration)
+    graded, _ = first_plan(fig4, "combined", horizon=nominal.duration + 2.0 + spare)
+    assert nominal.duration + 0.5 * spare < graded.duration <= nominal.duration + spare + 1e-9
+    assert float(cautious.at_s(s_arc).v) < float(graded.at_s(s_arc).v) < float(nominal.at_s(s_arc).v)
+    all_or_nothing, _ = first_plan(fig4, "combined", horizon=nominal.duration + 2.0 + spare, hazard={"grade_steps": 0})
+    assert all_or_nothing.duration == pytest.approx(nominal.duration)
     # gentle curves (R >= 1 m at the warehouse's speeds) cost nothing
     warehouse = load_problem("warehouse")
     w_cautious, w_nominal = first_plan(warehouse, "combined")

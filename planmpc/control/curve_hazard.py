@@ -22,9 +22,12 @@ A curve too close to brake for (from the robot's speed down to the hazard
 speed, at ``brake_share`` of the believed friction where the robot is) keeps
 the belief's friction: demanding the braking there would ask for more than the
 floor gives, which is what slides a robot wide. And caution spends only spare
-time: the controller (:class:`.high_level.HighLevelController`) takes the
+time: the controller (:class:`.high_level.HighLevelController`) takes a
 cautious plan only when it still ends ``time_reserve`` before the run's time
-limit, and plans on the belief alone otherwise.
+limit; when the full cap does not fit, it raises the cap towards the prior
+until one fits (``grade_steps`` bisection steps), and plans on the belief
+alone only when even the mildest cap tried does not fit. On a long course the
+caution is then spread thinner rather than dropped.
 
 Before any patch has been met the floor is unproven: a patch may begin at
 the very next curve's entry, where (above) it is found too late. So, unless
@@ -62,8 +65,11 @@ class HazardSettings:
     blend : the curves are capped at ``mu_seen + blend * (mu_0 - mu_seen)`` (0: the worst patch seen; 1: no cap)
     brake_share : fraction of the believed friction (at the robot) counted on to brake for a curve ahead (-)
     margin : extra distance (m) before a curve's entry that the braking must leave
-    time_reserve : the cautious plan is taken only if it ends this long (s) before the run's time limit;
-        otherwise the belief's plan (caution spends spare time, never the time a recovery may need)
+    time_reserve : a cautious plan is taken only if it ends this long (s) before the run's time limit
+        (caution spends spare time, never the time a recovery may need)
+    grade_steps : when the plan capped at the hazard's mu does not end in time, bisection steps on a cap
+        raised towards the prior mu, the most cautious that fits kept (0: all or nothing, the belief's
+        plan when the full cap does not fit)
     unproven : before (and after) any patch has been met, the curves are also capped at this fraction of
         the prior mu (-); None: no caution until a patch is met. The default, 0.375, is mu 0.3 on a floor of
         0.8 (chosen on training scenarios of the generated families; see the README's robustness section)
@@ -73,6 +79,7 @@ class HazardSettings:
     brake_share: float = 0.5
     margin: float = 0.5
     time_reserve: float = 2.0
+    grade_steps: int = 3
     unproven: float | None = 0.375
 
     def mu_hazard(self, mu_seen: float | None, mu_prior: float) -> float | None:

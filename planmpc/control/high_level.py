@@ -37,6 +37,7 @@ from ..path_projection import PathTracker
 from ..planning.replan import Planner, replan
 from ..planning.trajectory import Trajectory
 from ..problem import Problem
+from ..surface import Surface
 from .adaptive_pid import AdaptationSettings, AdaptiveWheelPid
 from .base import Controller, ControllerReading, DriverLimits, MpcStats, sanitize_voltage
 from .curve_hazard import HazardSettings, curve_hazard_surface
@@ -165,16 +166,47 @@ class HighLevelController(Controller):
     def _plan_on_belief(self, s: float, v: float) -> Trajectory | None:
         assert self.planner is not None
         surface = self.belief.surface()
-        margin = self.settings.mu_margin
         worst = self.hazard.mu_hazard(self.belief.worst_seen(), self.problem.surface.mu) if self.hazard is not None else None
-        if worst is not None and self.hazard is not None:
-            cautious = curve_hazard_surface(surface, self.problem.path, s, v, worst, self.belief.mu_at(s), self.hazard)
-            if cautious is not surface:
-                plan = replan(self.problem, s, v, self.planner, cautious.scaled(margin))
-                # Caution only while the time limit allows it, with a reserve for what the floor may still hold.
-                if plan is not None and self._t + plan.duration <= self.horizon - self.hazard.time_reserve:
-                    return plan
-        return replan(self.problem, s, v, self.planner, surface.scaled(margin))
+        if worst is not None:
+            cautious = self._cautious_plan(s, v, surface, worst)
+            if cautious is not None:
+                return cautious
+        return replan(self.problem, s, v, self.planner, surface.scaled(self.settings.mu_margin))
+
+    def _cautious_plan(self, s: float, v: float, surface: Surface, worst: float) -> Trajectory | None:
+        """The most cautious plan through the curve hazard that still ends ``time_reserve`` before the time limit.
+
+        The curves are first capped at ``worst``; when that plan does not fit, the cap is raised towards the
+        belief (``worst + lam (mu_0 - worst)``, ``lam`` found by bisection in ``grade_steps`` steps: the
+        plans' durations fall as ``lam`` grows). None when no capped plan fits, or no curve is capped.
+        """
+        hazard, planner = self.hazard, self.planner
+        assert hazard is not None and planner is not None
+        margin = self.settings.mu_margin
+        mu_here = self.belief.mu_at(s)
+        deadline = self.horizon - hazard.time_reserve - self._t
+
+        def plan_at(mu_cap: float) -> tuple[bool, Trajectory | None]:
+            capped = curve_hazard_surface(surface, self.problem.path, s, v, mu_cap, mu_here, hazard)
+            if capped is surface:
+                return False, None  # no curve to cap: the belief's plan is the plan
+            plan = replan(self.problem, s, v, planner, capped.scaled(margin))
+            return True, plan if plan is not None and plan.duration <= deadline else None
+
+        capped_any, best = plan_at(worst)
+        if best is not None or not capped_any:
+            return best
+        lo, hi = 0.0, 1.0  # lo does not fit; hi (no cap) is the belief's plan
+        for _ in range(hazard.grade_steps):
+            lam = 0.5 * (lo + hi)
+            capped_any, plan = plan_at(worst + lam * max(0.0, self.problem.surface.mu - worst))
+            if not capped_any:
+                break  # from this cap up no curve is capped
+            if plan is not None:
+                best, hi = plan, lam
+            else:
+                lo = lam
+        return best
 
     @property
     def mu_estimate(self) -> float | None:
