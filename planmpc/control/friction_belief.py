@@ -54,21 +54,18 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
-from typing import Literal, Protocol
+from typing import Protocol
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from ..body import MassProperties
-from ..quasistatic import body_contact_forces, friction_use
+from ..quasistatic import body_contact_forces
 from ..robot import Robot
 from ..surface import Patch, Surface
 from .estimator import BodyEstimate, YawRateDerivative
 
 FloatArray = NDArray[np.float64]
-
-#: How a slip event reads the floor's mu from the measured accelerations (:func:`traction_use`).
-Reading = Literal["axle-mean", "any-split"]
 
 
 class FrictionBeliefLike(Protocol):
@@ -104,16 +101,8 @@ class FrictionBeliefLike(Protocol):
         ...
 
 
-def traction_use(robot: Robot, est: BodyEstimate, props: MassProperties, r_dot: float, reading: Reading = "axle-mean") -> float:
-    """The friction the driven tyres use now (-).
-
-    ``reading`` ``"axle-mean"``: ``m |a_cog| / (N_r + N_l)``, the axle's mean
-    (a lower bound of the floor's mu whenever a tyre saturates; well below it
-    when one wheel carries little load and saturates alone); ``"any-split"``:
-    the least friction with which some split of the lateral force keeps both
-    wheels' forces in their friction circles (:func:`planmpc.quasistatic.friction_use`,
-    the planners' law), also a lower bound of the floor's mu, equal to it when
-    the axle saturates, and never below the mean.
+def traction_use(robot: Robot, est: BodyEstimate, props: MassProperties, r_dot: float) -> float:
+    """The friction the driven tyres use now: ``m |a_cog| / (N_r + N_l)`` (-).
 
     The accelerometer (at the axle point) moved to the CoG with the gyro's yaw
     rate and its derivative ``r_dot`` (rad/s^2); the normal loads from the
@@ -122,13 +111,6 @@ def traction_use(robot: Robot, est: BodyEstimate, props: MassProperties, r_dot: 
     xg, yg, _ = props.cog
     r = est.r
     # The IMU reads the axle point's acceleration: a_x = du/dt - v r; the no-slip kinematics' a is a_x + v r.
-    if reading == "any-split":
-        # the measured lateral acceleration, a_y = dv/dt + u r, whether the axle slides or not
-        forces = body_contact_forces(
-            robot, props.mass, props.cog, props.yaw_inertia, est.u, r, est.ax + est.v * r, r_dot,
-            w=est.v, w_dot=est.ay - est.u * r,
-        )
-        return float(friction_use(forces, 1.0))
     f = body_contact_forces(robot, props.mass, props.cog, props.yaw_inertia, est.u, r, est.ax + est.v * r, r_dot)
     n_axle = f.n_r + f.n_l
     agx = est.ax - r_dot * yg - r * r * xg
@@ -162,8 +144,6 @@ class BeliefSettings:
         patch is more likely over than not (see the module's floor model). On the sweep's training
         scenarios (ice-on-curves 1012-1059, wet-braking-zones and mixed 1000-1011) it cut the mean max
         error on ice from 0.092 to 0.086 m and kept icy-arcs' long icy arcs at 0.03 m (0.58 m with 0)
-    reading : how a slip event reads the floor's mu (:func:`traction_use`): the axle's mean traction or the
-        any-split friction use of the two wheels
     """
 
     relaxation_length: float = 3.0
@@ -178,7 +158,6 @@ class BeliefSettings:
     mature_samples: int = 10
     model_error: float = 0.05
     caution: float = 1.0
-    reading: Reading = "axle-mean"
 
 
 @dataclass
@@ -251,7 +230,7 @@ class FrictionBelief:
         """
         assert self._r_dot is not None
         saturated = slipping if saturated is None else saturated
-        use = traction_use(self.robot, est, props, self._r_dot.update(est.r), self.settings.reading)
+        use = traction_use(self.robot, est, props, self._r_dot.update(est.r))
         cfg = self.settings
         if math.isfinite(use):
             self._smooth = use if self._smooth is None else self._smooth + cfg.smoothing * (use - self._smooth)
