@@ -180,7 +180,7 @@ def simulate(
         Called as ``progress(t, t_limit)`` every 10 simulated seconds.
     caution
         For ``combined`` and ``perfect-detection``: until the floor has shown a patch, curves are planned
-        at the speed ``caution`` times the nominal mu carries (-; the default 0.375, i.e. mu 0.3 on a floor
+        at the speed ``caution`` times the nominal mu carries (-; the default 0.3, i.e. mu 0.24 on a floor
         of 0.8; None: full speed until a patch is met, as ``combined-fast``). Lower is slower in tight
         curves and safer where ice may wait at a curve's entry; ignored by the other controllers.
 

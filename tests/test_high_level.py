@@ -6,6 +6,7 @@ import math
 
 import pytest
 
+from planmpc.control.curve_hazard import HazardSettings
 from planmpc.loader import load_problem
 from planmpc.sim.simulator import simulate
 
@@ -49,11 +50,17 @@ def test_friction_awareness_on_the_paper_course(course_runs):
     assert comb.error_max < nmpc.error_max - 0.05
     assert nmpc.mu_estimate is None and nmpc.mu_patches == ()  # the ablation has no friction estimate
     assert len(comb.mu_patches) == len(problem.surface.patches)
+    assert comb.mu_patches[0].detected  # the wet patch, met at speed
     for est in comb.mu_patches:
-        # what the slip taught is the patch's mu; off the slip the belief relaxes towards the prior
-        assert est.detected and est.mu_learned is not None
-        assert abs(est.mu_learned - est.mu) < 0.2 * est.mu, est
-        assert est.mu_after is not None and est.mu_after > 2.0 * est.mu_learned
+        if est.detected:
+            # what the slip taught is the patch's mu; off the slip the belief relaxes towards the prior
+            assert est.mu_learned is not None and abs(est.mu_learned - est.mu) < 0.2 * est.mu, est
+            assert est.mu_after is not None and est.mu_after > 2.0 * est.mu_learned
+        else:
+            # driven at the speed the first patch could carry, the oily one saturates the tyres too little for
+            # the detector (measured: 0.9 s at full use, slip ratios below 0.05) and costs no path accuracy
+            on = (comb.log["s"] >= est.s_start) & (comb.log["s"] <= est.s_end)
+            assert on.any() and comb.log["error"][on].max() < 0.03, est
     log = comb.log
     assert all(math.isfinite(v) for v in log["cmd_r"]) and all(math.isfinite(v) for v in log["cmd_l"])
     # Where the plan asks for traction after a patch, grip shows and ends the patch's belief at once. With the
@@ -94,24 +101,26 @@ def test_the_first_plan_is_cautious_in_tight_curves_while_the_floor_is_unproven(
         limit = traj.duration + problem.sim.time_margin if horizon is None else horizon
         return build_controller(name, problem, traj, 0.01, limit, **options).tracker.plan_trajectory, traj
 
-    fig4 = load_problem("paper-fig4")  # one curve of R = 0.75 m: mu 0.3 carries 1.5 m/s there
+    fig4 = load_problem("paper-fig4")  # one curve of R = 0.75 m: mu 0.24 carries 1.3 m/s there
     cautious, nominal = first_plan(fig4, "combined")
     assert cautious.duration > nominal.duration + 0.2
     s_arc = 0.5 * (fig4.path.boundaries[1] + fig4.path.boundaries[2])
-    assert float(cautious.at_s(s_arc).v) <= math.sqrt(0.3 * 0.85 * 9.81 * 0.75) + 1e-6 < float(nominal.at_s(s_arc).v)
+    assert float(cautious.at_s(s_arc).v) <= math.sqrt(0.24 * 0.85 * 9.81 * 0.75) + 1e-6 < float(nominal.at_s(s_arc).v)
     plain, _ = first_plan(fig4, "combined", hazard={"unproven": None})
     assert plain.duration == pytest.approx(nominal.duration)
     assert first_plan(fig4, "nmpc")[0].duration == pytest.approx(nominal.duration)  # the ablation is never cautious
     assert first_plan(fig4, "combined-fast")[0].duration == pytest.approx(nominal.duration)  # combined without it
-    # caution spends only spare time (the 2 s reserve kept): with no time to spare the nominal plan stays ...
-    none_spare, _ = first_plan(fig4, "combined", horizon=nominal.duration + 2.0)
+    # caution spends only spare time (the unproven floor's reserve kept): with none to spare the nominal plan
+    # stays ...
+    reserve = HazardSettings().time_reserve
+    none_spare, _ = first_plan(fig4, "combined", horizon=nominal.duration + reserve)
     assert none_spare.duration == pytest.approx(nominal.duration)
     # ... and with less than the full caution needs, the curve's cap is raised until the plan fits
     spare = 0.5 * (cautious.duration - nominal.duration)
-    graded, _ = first_plan(fig4, "combined", horizon=nominal.duration + 2.0 + spare)
+    graded, _ = first_plan(fig4, "combined", horizon=nominal.duration + reserve + spare)
     assert nominal.duration + 0.5 * spare < graded.duration <= nominal.duration + spare + 1e-9
     assert float(cautious.at_s(s_arc).v) < float(graded.at_s(s_arc).v) < float(nominal.at_s(s_arc).v)
-    all_or_nothing, _ = first_plan(fig4, "combined", horizon=nominal.duration + 2.0 + spare, hazard={"grade_steps": 0})
+    all_or_nothing, _ = first_plan(fig4, "combined", horizon=nominal.duration + reserve + spare, hazard={"grade_steps": 0})
     assert all_or_nothing.duration == pytest.approx(nominal.duration)
     # gentle curves (R >= 1 m at the warehouse's speeds) cost nothing
     warehouse = load_problem("warehouse")

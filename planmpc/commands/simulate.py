@@ -69,7 +69,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument(
         "--caution", type=parse_caution, default="default", metavar="F",
         help="combined, perfect-detection: until the floor has shown a patch, plan the curves at the speed F times "
-        "the nominal mu carries (default: 0.375; none: full speed until a patch is met, as combined-fast); "
+        "the nominal mu carries (default: 0.3; none: full speed until a patch is met, as combined-fast); "
         "ignored by the other controllers",
     )
     p.add_argument(

@@ -36,8 +36,8 @@ patch of ``unproven`` times the prior mu had been met already (the lowest of
 that and the patches met is the hazard's mu from then on). On the families of
 generated scenarios most of combined's remaining error was speed in tight
 curves entered on ice found at the entry; this caution costs time only in
-curves tighter than what ``unproven * mu_0`` carries (``sqrt(mu g R)``: 1.7 m/s
-at R = 1 m for mu 0.3) and only while the time reserve allows it. It is a choice
+curves tighter than what ``unproven * mu_0`` carries (``sqrt(mu g R)``: 1.5 m/s
+at R = 1 m for mu 0.24) and only while the time reserve allows it. It is a choice
 of path accuracy over speed, which the planners' optimum (how fast the robot
 *can* drive the path) does not make.
 
@@ -71,8 +71,17 @@ class HazardSettings:
         raised towards the prior mu, the most cautious that fits kept (0: all or nothing, the belief's
         plan when the full cap does not fit)
     unproven : before (and after) any patch has been met, the curves are also capped at this fraction of
-        the prior mu (-); None: no caution until a patch is met. The default, 0.375, is mu 0.3 on a floor of
-        0.8 (chosen on training scenarios of the generated families; see the README's robustness section)
+        the prior mu (-); None: no caution until a patch is met. The default, 0.3, is mu 0.24 on a floor of
+        0.8, chosen with the graded caution (``grade_steps``) on training scenarios (seed 0): against
+        6efe183's 0.375, max error p50 / p90 on ice-on-curves 1000-1059 0.020 / 0.124 -> 0.016 / 0.078 m
+        (12 better by > 2 cm, none worse, +0.4 s a run; 1046 now times out), mixed 1000-1059 0.025 / 0.216
+        -> 0.021 / 0.135 (12 better, 1 worse), loads 1000-1099 0.022 / 0.067 -> 0.017 / 0.045 (13 better,
+        none worse), wet-braking-zones 1000-1059 0.025 / 0.047 -> 0.020 / 0.040 (2 better, 1 worse).
+        0.25 did better still there (ice 0.014 / 0.033, mixed 0.020 / 0.106) but spent so much of the time
+        limit that the bundled ``icy-arcs`` (three long icy arcs, whose ice costs 1.6 s of the 5 s margin
+        even to the clairvoyant plan) timed out on sensor seeds 0 and 5, and so did loads-1090; without
+        the grading (all or nothing) 0.25 gained nothing on mixed, where its plans overran the reserve
+        and lost the caution altogether
     """
 
     blend: float = 0.0
@@ -80,7 +89,7 @@ class HazardSettings:
     margin: float = 0.5
     time_reserve: float = 2.0
     grade_steps: int = 3
-    unproven: float | None = 0.375
+    unproven: float | None = 0.3
 
     def mu_hazard(self, mu_seen: float | None, mu_prior: float) -> float | None:
         """The mu the curves ahead are planned for: the lowest of the patches met (``mu_seen``, None before any)
