@@ -176,8 +176,8 @@ class HighLevelController(Controller):
     def _cautious_plan(self, s: float, v: float, surface: Surface, worst: float) -> Trajectory | None:
         """The most cautious plan through the curve hazard that still ends ``time_reserve`` before the time limit.
 
-        The curves are first capped at ``worst``; when that plan does not fit, the cap is raised towards the
-        belief (``worst + lam (mu_0 - worst)``, ``lam`` found by bisection in ``grade_steps`` steps: the
+        The curves are first capped at ``worst``; when that plan does not fit, the cap is raised towards the prior
+        mu (``worst + lam (mu_0 - worst)``, ``lam`` found by bisection in ``grade_steps`` steps: the
         plans' durations fall as ``lam`` grows). None when no capped plan fits, or no curve is capped.
         """
         hazard, planner = self.hazard, self.planner
