@@ -110,8 +110,7 @@ def test_the_first_plan_is_cautious_in_tight_curves_while_the_floor_is_unproven(
     assert plain.duration == pytest.approx(nominal.duration)
     assert first_plan(fig4, "nmpc")[0].duration == pytest.approx(nominal.duration)  # the ablation is never cautious
     assert first_plan(fig4, "combined-fast")[0].duration == pytest.approx(nominal.duration)  # combined without it
-    # caution spends only spare time (the unproven floor's reserve kept): with none to spare the nominal plan
-    # stays ...
+    # caution spends only spare time (the time reserve kept): with none to spare the nominal plan stays ...
     reserve = HazardSettings().time_reserve
     none_spare, _ = first_plan(fig4, "combined", horizon=nominal.duration + reserve)
     assert none_spare.duration == pytest.approx(nominal.duration)

@@ -201,7 +201,7 @@ class HighLevelController(Controller):
             lam = 0.5 * (lo + hi)
             capped_any, plan = plan_at(worst + lam * max(0.0, self.problem.surface.mu - worst))
             if not capped_any:
-                break  # from this cap up no curve is capped
+                break  # nothing left to cap at this height; the caps between lo and lam are not tried
             if plan is not None:
                 best, hi = plan, lam
             else:
