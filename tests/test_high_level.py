@@ -125,3 +125,60 @@ def test_the_first_plan_is_cautious_in_tight_curves_while_the_floor_is_unproven(
     warehouse = load_problem("warehouse")
     w_cautious, w_nominal = first_plan(warehouse, "combined")
     assert w_cautious.duration == pytest.approx(w_nominal.duration, abs=1e-6)
+
+
+def test_a_robot_late_on_its_cautious_plan_has_the_caution_graded_again():
+    from planmpc.control.registry import build_controller, default_plan
+
+    fig4 = load_problem("paper-fig4")
+    nominal = default_plan("combined", fig4).trajectory
+    horizon = nominal.duration + 10.0  # spare enough for the full caution
+
+    def late_by(ahead_of_limit: float, **hazard: object):
+        """The controller's plan after a check at the time its cautious plan would end ``ahead_of_limit`` (s) before the limit."""
+        ctrl = build_controller("combined", fig4, nominal, 0.01, horizon, hazard=hazard)
+        cautious = ctrl.tracker.plan_trajectory
+        assert cautious.duration > nominal.duration + 0.2 and ctrl._cautious
+        t = horizon - cautious.duration - ahead_of_limit
+        ctrl._t = t  # as step() sets it
+        ctrl._regrade_if_late(t, 0.0, 0.0)
+        assert ctrl._next_lag_check == pytest.approx(t + HazardSettings().lag_check)
+        return ctrl, cautious, t
+
+    # on time (the plan would end 1.5 s before the limit, more than lag_margin): the plan stays
+    ctrl, cautious, _ = late_by(1.5)
+    assert ctrl.tracker.plan_trajectory is cautious and ctrl.replans == 0
+    # late (0.5 s before): no cautious plan ends time_reserve before the limit now, so the caution goes
+    ctrl, cautious, _ = late_by(0.5)
+    assert ctrl.replans == 1 and ctrl.tracker.plan_trajectory.duration == pytest.approx(nominal.duration)
+    # with a margin that leaves room for part of it, the caution is graded to the time left
+    ctrl, cautious, t = late_by(1.7, lag_margin=1.8)
+    regraded = ctrl.tracker.plan_trajectory
+    assert ctrl.replans == 1 and ctrl._cautious
+    assert nominal.duration + 1e-6 < regraded.duration and t + regraded.duration <= horizon - HazardSettings().time_reserve + 1e-9
+    # lag_margin None: never
+    ctrl, cautious, _ = late_by(0.5, lag_margin=None)
+    assert ctrl.tracker.plan_trajectory is cautious and ctrl.replans == 0
+
+
+def test_no_evidence_is_taken_at_the_goal():
+    # at the goal a slip alarm (the body rocking as a heavy robot settles) would re-time nothing: none is taken
+    from types import SimpleNamespace
+
+    from planmpc.control.estimator import BodyEstimate
+    from planmpc.control.registry import build_controller, default_plan
+
+    fig4 = load_problem("paper-fig4")
+    nominal = default_plan("combined", fig4).trajectory
+    end = fig4.path.end
+    at_rest = BodyEstimate(float(end.x), float(end.y), float(end.heading), 0.0, 0.0, 0.0, 0.0, 0.0, 0.01, 0.01)
+    reading = SimpleNamespace(t=nominal.duration, omega_r=0.0, omega_l=0.0)
+    for s, taken in ((fig4.path.length, False), (fig4.path.length - 0.5, True)):
+        ctrl = build_controller("combined", fig4, nominal, 0.01, nominal.duration + 5.0)
+        calls: list[str] = []
+        ctrl.estimator.update = lambda _reading: at_rest  # type: ignore[method-assign]
+        ctrl.detector.update = lambda *a, _c=calls, _d=ctrl.detector.update: _c.append("detector") or _d(*a)  # type: ignore[method-assign]
+        ctrl.belief.update = lambda *a, _c=calls, _b=ctrl.belief.update: _c.append("belief") or _b(*a)  # type: ignore[method-assign]
+        ctrl.tracker.s = s
+        ctrl.step(reading)  # type: ignore[arg-type]
+        assert (calls == ["detector", "belief"]) is taken, (s, calls)

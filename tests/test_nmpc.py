@@ -241,3 +241,21 @@ def test_the_offset_costs_quadratically_near_the_path_and_linearly_far_from_it()
     far = np.array([50.0, 100.0]) * scale
     assert np.allclose(offset_residual(far, scale) ** 2 / far, scale, rtol=0.02)  # cost ~ scale |e|
     assert np.array_equal(offset_residual(e, 0.0), e)  # 0: quadratic everywhere
+
+
+def test_the_stop_at_the_goal_is_issued_once_and_kept(fig4):
+    # A heavy robot turning in place at the goal: the wheels shed the motion more slowly than the stop asks.
+    # Re-issued from each new estimate, the stop would restart from the motion still there and never end.
+    problem, traj, ocp = fig4
+    tracker = NmpcTracker(problem, traj, SETTINGS, SolveMode.RTI, ocp=ocp)
+    end = problem.path.end
+    tracker.s = problem.path.length - 0.01
+    est = BodyEstimate(float(end.x), float(end.y), float(end.heading), 0.02, 0.0, 0.3, 0.0, 0.0, 0.01, 0.01)
+    mu = lambda s: np.full(np.shape(s), 0.8)  # noqa: E731
+    tracker.update(0.0, est, mu, problem.robot.mass_properties)
+    stop = tracker.plan
+    assert tracker.stats.stops == 1 and stop is not None and stop.at(0.0)[1] == pytest.approx(0.3)
+    for k in range(1, 4):
+        tracker.update(k * SETTINGS.dt, est, mu, problem.robot.mass_properties)  # the robot still turns at 0.3 rad/s
+    assert tracker.stats.stops == 1 and tracker.plan is stop
+    assert tracker.wheel_speeds(3 * SETTINGS.dt) == pytest.approx((0.0, 0.0), abs=1e-9)  # at rest by then, as first asked

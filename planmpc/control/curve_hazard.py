@@ -82,6 +82,12 @@ class HazardSettings:
         even to the clairvoyant plan) timed out on sensor seeds 0 and 5, and so did loads-1090; without
         the grading (all or nothing) 0.25 gained nothing on mixed, where its plans overran the reserve
         and lost the caution altogether
+    lag_margin : while the plan in force is cautious, a robot that has fallen so far behind it (a slide
+        and its recovery, a slow start under load) that it would end less than this long (s) before the
+        time limit has the rest of the path re-timed from where it is, the caution graded again against
+        the time that is left (None: never). The reserve is the time a recovery may need; a recovery that
+        has taken it is paid for by the caution, not by the run
+    lag_check : how often (s) the lag is checked
     """
 
     blend: float = 0.0
@@ -90,6 +96,8 @@ class HazardSettings:
     time_reserve: float = 2.0
     grade_steps: int = 3
     unproven: float | None = 0.3
+    lag_margin: float | None = 1.0
+    lag_check: float = 0.5
 
     def mu_hazard(self, mu_seen: float | None, mu_prior: float) -> float | None:
         """The mu the curves ahead are planned for: the lowest of the patches met (``mu_seen``, None before any)

@@ -19,7 +19,10 @@ changes, re-time the rest of the path on it (the velocity plan the NMPC
 prefers; planned at the NMPC's own friction margin, so that it asks for no
 more than the NMPC allows; with the curves ahead at the speed a patch could
 carry, the worst met so far or, while the floor is unproven, a cautious
-fraction of the prior, :mod:`.curve_hazard`); solve the NMPC when due (every
+fraction of the prior, :mod:`.curve_hazard`; a cautious plan is also re-timed
+when the robot has fallen so far behind it that it would end within
+``HazardSettings.lag_margin`` of the time limit); at the goal, take no evidence
+(nothing is left to plan); solve the NMPC when due (every
 ``NmpcSettings.dt``), its friction circles at the belief stage by stage; read
 wheel-speed references off its plan at the middle of the last and of the
 next period (the encoders measure period means); step both adaptive PIDs.
@@ -149,6 +152,8 @@ class HighLevelController(Controller):
         self._wheel_s = [0.0, 0.0]
         self.telemetry = np.zeros(len(Telemetry))
         self._t = 0.0
+        self._cautious = False  # whether the plan in force came from the curve hazard (_cautious_plan)
+        self._next_lag_check = 0.0
         if planner is not None and hazard is not None and hazard.unproven is not None and belief.estimates:
             # The floor is unproven at the start: the first plan through the curve hazard (not counted as a replan).
             first = self._plan_on_belief(0.0, problem.v_start)
@@ -167,9 +172,11 @@ class HighLevelController(Controller):
         assert self.planner is not None
         surface = self.belief.surface()
         worst = self.hazard.mu_hazard(self.belief.worst_seen(), self.problem.surface.mu) if self.hazard is not None else None
+        self._cautious = False
         if worst is not None:
             cautious = self._cautious_plan(s, v, surface, worst)
             if cautious is not None:
+                self._cautious = True
                 return cautious
         return replan(self.problem, s, v, self.planner, surface.scaled(self.settings.mu_margin))
 
@@ -208,6 +215,25 @@ class HighLevelController(Controller):
                 lo = lam
         return best
 
+    def _regrade_if_late(self, t: float, s: float, u: float) -> None:
+        """Re-time the rest of the path when the robot lags a cautious plan into the last ``lag_margin`` before the limit.
+
+        The plan is replaced only by a shorter one (the caution graded against the time left, or none).
+        """
+        hazard = self.hazard
+        assert hazard is not None
+        self._next_lag_check = t + hazard.lag_check
+        left = self.tracker.plan_time_left
+        if hazard.lag_margin is None or self.tracker.at_goal or t + left <= self.horizon - hazard.lag_margin:
+            return
+        cautious_before = self._cautious
+        new = self._plan_on_belief(s, max(u, 0.0))
+        if new is not None and new.duration < left:
+            self.replans += 1
+            self.tracker.set_plan(new)
+        else:
+            self._cautious = cautious_before
+
     @property
     def mu_estimate(self) -> float | None:
         """The belief at the robot's position (None for the friction-blind ablation, which estimates nothing)."""
@@ -241,19 +267,25 @@ class HighLevelController(Controller):
         tel = self.telemetry
         belief = self.belief
         slipping = saturated = False
-        if self.detector is not None:
+        # At the goal nothing is left to plan: no evidence is taken there (what the sensors show as a heavy
+        # robot settles, the body rocking on the tyres' compliance, would be read as slip and re-time nothing).
+        at_goal = self.tracker.at_goal
+        if self.detector is not None and not at_goal:
             state = self.detector.update(reading.omega_r, reading.omega_l, est, props, belief.mu_at(s))
             slipping, saturated = state.slipping, state.excess > 1.0
             tel[Telemetry.KAPPA_R], tel[Telemetry.KAPPA_L] = state.kappa_r, state.kappa_l
         else:
             tel[Telemetry.KAPPA_R] = tel[Telemetry.KAPPA_L] = math.nan
-        belief.update(s, self._wheel_progress(est.x, est.y, est.heading), slipping, est, props, saturated)
+        if not at_goal:
+            belief.update(s, self._wheel_progress(est.x, est.y, est.heading), slipping, est, props, saturated)
         if belief.version != self._version and self.planner is not None:
             self._version = belief.version
             self.tracker.belief_changed_at = t
             new = self._retime(s, max(est.u, 0.0))
             if new is not None:
                 self.tracker.set_plan(new)
+        elif self._cautious and t >= self._next_lag_check:
+            self._regrade_if_late(t, s, est.u)
         self.tracker.update(t, est, belief.mu_along, props)
         half = 0.5 * self.period
         r_now = self.tracker.wheel_speeds(t - half)

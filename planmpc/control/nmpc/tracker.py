@@ -209,6 +209,7 @@ class NmpcTracker:
         self.lateral = 0.0
         self.t_next = -math.inf
         self.belief_changed_at: float | None = None  # when the friction belief last changed (s); None: never
+        self._holding = False  # a stop at the goal is in force
         self.plan: WheelPlan | None = None
         self.last: OcpSolution | None = None
         self._u_prev = np.zeros(2)
@@ -283,8 +284,13 @@ class NmpcTracker:
             # The plan (nearly) has ended and the robot is at the goal, nearly at rest: hold still (turning on
             # the spot to fix the heading would only keep it from coming to rest). Judged by the distance the
             # plan has left, not its time: the last millimetres of a plan that ends at rest take a while.
-            self._stop(t, est)
+            # The stop is issued once and kept: issued again from each new estimate, it would restart from a
+            # motion the wheels have not yet shed and never reach rest (a heavy robot turning in place).
+            if not self._holding:
+                self._stop(t, est)
+                self._holding = True
             return
+        self._holding = False
         h_path = float(path.at(min(s, path.length)).heading)
         heading = est.heading + 2.0 * math.pi * round((h_path - est.heading) / (2.0 * math.pi))
         x0 = np.array([s, lateral, heading, v0, w0, *self._u_prev])
