@@ -38,7 +38,8 @@ def qps():
 
     rti._HpipmBackend.solve = spy  # type: ignore[method-assign]
     try:
-        simulate(icy_fig4(), "combined", 0)
+        # HPIPM's own tolerances here, so that the routes can be compared tightly (the default's are looser)
+        simulate(icy_fig4(), "combined", 0, controller_options={"nmpc_settings": NmpcSettings(qp_tolerance=None)})
     finally:
         rti._HpipmBackend.solve = solve  # type: ignore[method-assign]
     assert len(captured) >= 60
@@ -63,6 +64,32 @@ def test_direct_steps_equal_casadis_hpipm_and_osqp(qps):
         assert np.all(step <= data["ubz"] - data["guess"] + 1e-6)
         lin_g = data["g"] + _jac_times(lin, data["jac"], step)
         assert np.all(lin_g >= ocp.lbg - 1e-5) and np.all(lin_g <= ocp.ubg + 1e-5)
+
+
+def test_the_default_tolerance_takes_fewer_iterations_for_nearly_the_same_steps(qps):
+    tight = qps[0][0]
+    ocp, lin = tight.ocp, tight.lin
+    assert ocp.settings.qp_tolerance is None and NmpcSettings().qp_tolerance == 1e-3
+    jr, jc = (np.asarray(v, dtype=np.intp) for v in lin.jac_sp.get_triplet())
+    hr, hc = (np.asarray(v, dtype=np.intp) for v in lin.hess_sp.get_triplet())
+    loose = HpipmOcpQp(ocp, jr, jc, hr, hc, _sample(lin, ocp),
+                       mode="speed", iter_max=ocp.settings.qp_max_iter, inf_bound=rti.CONIC_INF, tolerance=1e-3)
+    iterations = {"tight": 0, "loose": 0}
+    for _, data in qps:
+        args = (data["jac"], data["g"], data["hess"], data["grad"], ocp.lbg, ocp.ubg, data["lbz"] - data["guess"], data["ubz"] - data["guess"])
+        ref, n_tight, status_tight = tight.qp.solve(*args)
+        step, n_loose, status_loose = loose.solve(*args)
+        assert status_tight == status_loose == 0
+        iterations["tight"] += n_tight
+        iterations["loose"] += n_loose
+        # measured on these QPs: 7e-4 median, 0.022 at most (units of the variables: m, rad, m/s, ...)
+        assert np.max(np.abs(step - ref)) < 0.05
+    assert iterations["loose"] < 0.85 * iterations["tight"]
+
+
+def _sample(lin: rti._Linearisation, ocp: Ocp) -> np.ndarray:
+    lin(np.zeros(ocp.nz), np.zeros(ocp.np))
+    return lin.jac.copy()
 
 
 def _jac_times(lin: rti._Linearisation, jac: np.ndarray, d: np.ndarray) -> np.ndarray:

@@ -26,9 +26,9 @@ from planmpc.scenarios.family import load_family
 from planmpc.sim.result import SimResult
 from planmpc.sim.simulator import simulate
 
-#: Case -> bound (m) on combined's max error, seed 0. Measured (bb28de5): paper-course 0.038, icy-arcs 0.025,
-#: ice-on-curves-1003 0.014, -1004 0.097, -1054 0.018, -1097 0.020, wet-braking-zones-1000 0.023,
-#: mixed-1040 0.154, mixed-1047 0.016, mixed-1049 0.082.
+#: Case -> bound (m) on combined's max error, seed 0. Measured (HPIPM at tolerance 1e-3, after 6854195):
+#: paper-course 0.037, icy-arcs 0.019, ice-on-curves-1003 0.014, -1004 0.098, -1054 0.018, -1097 0.020,
+#: wet-braking-zones-1000 0.023, mixed-1040 0.157, mixed-1047 0.016, mixed-1049 0.093, mixed-1053 0.261.
 BOUNDS = {
     "paper-course": 0.05,
     "icy-arcs": 0.04,
@@ -40,24 +40,25 @@ BOUNDS = {
     "mixed-1040": 0.20,
     "mixed-1047": 0.04,
     "mixed-1049": 0.10,
+    "mixed-1053": 0.30,
 }
 
 #: Mechanism -> (case whose bound it holds, the options that remove it). Measured without it:
 REMOVALS = {
-    "slip-growth window test": ("icy-arcs", {"slip_overrides": {"window_floor": 1e9}}),  # timeout (0.174)
+    "slip-growth window test": ("icy-arcs", {"slip_overrides": {"window_floor": 1e9}}),  # timeout (0.177)
     "lateral-acceleration residual test": ("ice-on-curves-1004", {"slip_overrides": {"residual_floor": 1e9}}),  # 0.126
-    "replanning": ("icy-arcs", {"replan": False}),  # 0.062
-    "the belief's caution": ("icy-arcs", {"belief_settings": BeliefSettings(caution=0.0)}),  # 0.165
-    "the NMPC's friction rows": ("icy-arcs", {"nmpc_settings": NmpcSettings(mu_margin=100.0)}),  # 0.677
-    "the NMPC's sideslip prediction": ("ice-on-curves-1003", {"nmpc_settings": NmpcSettings(sideslip=False)}),  # 0.028
+    "replanning": ("icy-arcs", {"replan": False}),  # 0.063
+    "the belief's caution": ("icy-arcs", {"belief_settings": BeliefSettings(caution=0.0)}),  # 0.205
+    "the NMPC's friction rows": ("icy-arcs", {"nmpc_settings": NmpcSettings(mu_margin=100.0)}),  # 0.687
+    "the NMPC's sideslip prediction": ("ice-on-curves-1003", {"nmpc_settings": NmpcSettings(sideslip=False)}),  # 0.027
     "slip-compensated wheel references": ("ice-on-curves-1003", {"nmpc_settings": NmpcSettings(slip_compensation=False)}),  # 0.031
-    "nominal friction in the first stages": ("ice-on-curves-1054", {"nmpc_settings": NmpcSettings(belief_stage=0)}),  # 0.083
-    "caution in the curves after a patch": ("mixed-1040", {"hazard": False}),  # 0.727
-    "caution in the curves while the floor is unproven": ("ice-on-curves-1097", {"hazard": {"unproven": None}}),  # 0.257
+    "nominal friction in the first stages": ("ice-on-curves-1054", {"nmpc_settings": NmpcSettings(belief_stage=0)}),  # 0.087
+    "caution in the curves after a patch": ("mixed-1040", {"hazard": False}),  # 0.732
+    "caution in the curves while the floor is unproven": ("ice-on-curves-1097", {"hazard": {"unproven": None}}),  # 0.250
     "caution graded to the time left": ("mixed-1047", {"hazard": {"grade_steps": 0}}),  # 0.127
     "the nominal first stages only just after the belief changed": (
-        "mixed-1049", {"nmpc_settings": NmpcSettings(belief_stage_hold=math.inf)}),  # 0.132
-    "the offset's linear cost far from the path": ("mixed-1040", {"nmpc_settings": NmpcSettings(offset_scale=0.0)}),  # timeout
+        "mixed-1049", {"nmpc_settings": NmpcSettings(belief_stage_hold=math.inf)}),  # 0.155
+    "the offset's linear cost far from the path": ("mixed-1053", {"nmpc_settings": NmpcSettings(offset_scale=0.0)}),  # timeout (0.194)
 }
 
 

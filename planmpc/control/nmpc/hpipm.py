@@ -90,7 +90,7 @@ def load_library() -> Any:
     lib.d_ocp_qp_ipm_ws_memsize.restype, lib.d_ocp_qp_ipm_ws_memsize.argtypes = C.c_size_t, [vp, vp]
     lib.d_ocp_qp_ipm_ws_create.argtypes = [vp, vp, vp, vp]
     lib.d_ocp_qp_ipm_arg_set_default.argtypes = [ip, vp]
-    for name in ("iter_max", "warm_start"):
+    for name in ("iter_max", "warm_start", "tol_stat", "tol_eq", "tol_ineq", "tol_comp"):
         getattr(lib, f"d_ocp_qp_ipm_arg_set_{name}").argtypes = [vp, vp]
     lib.d_ocp_qp_set_all.argtypes = [vp] * 27
     lib.d_ocp_qp_sol_get_all.argtypes = [vp] * 12
@@ -140,6 +140,9 @@ class HpipmOcpQp:
         must be one there (they are constant).
     mode, iter_max, inf_bound
         HPIPM's mode (:data:`MODES`), iteration cap, and the magnitude infinite bounds are clipped to.
+    tolerance
+        HPIPM's stationarity, equality, inequality and complementarity tolerances, all four (None: the
+        mode's defaults, 1e-8 in ``speed``).
     """
 
     def __init__(
@@ -153,6 +156,7 @@ class HpipmOcpQp:
         mode: str = "speed",
         iter_max: int = 50,
         inf_bound: float = 1e3,
+        tolerance: float | None = None,
     ) -> None:
         lib = load_library()
         self._lib = lib
@@ -194,6 +198,10 @@ class HpipmOcpQp:
         cap, cold = C.c_int(int(iter_max)), C.c_int(0)
         lib.d_ocp_qp_ipm_arg_set_iter_max(C.byref(cap), self._arg)
         lib.d_ocp_qp_ipm_arg_set_warm_start(C.byref(cold), self._arg)
+        if tolerance is not None:
+            tol = C.c_double(float(tolerance))
+            for name in ("stat", "eq", "ineq", "comp"):
+                getattr(lib, f"d_ocp_qp_ipm_arg_set_tol_{name}")(C.byref(tol), self._arg)
         self._ws = _buffer(lib.d_ocp_qp_ipm_ws_strsize())
         self._keep.append(ws_mem := _buffer(lib.d_ocp_qp_ipm_ws_memsize(self._dim, self._arg)))
         lib.d_ocp_qp_ipm_ws_create(self._dim, self._arg, self._ws, ws_mem)

@@ -369,7 +369,9 @@ class _ConicBackend:
                 nu=[ocp.nu] * N + [0],
                 ng=[ocp.n_nonlinear] * N + [0],
                 inf=CONIC_INF,
-                hpipm={"mode": "speed", "iter_max": ocp.settings.qp_max_iter, "warm_start": 0},
+                hpipm={"mode": "speed", "iter_max": ocp.settings.qp_max_iter, "warm_start": 0}
+                # CasADi's names of HPIPM's tol_stat, tol_eq, tol_ineq and tol_comp
+                | ({} if (tol := ocp.settings.qp_tolerance) is None else {f"res_{k}_max": tol for k in "gbdm"}),
             )
         elif qp is QpSolver.QPOASES:
             opts.update(printLevel="none", sparse=True)
@@ -427,7 +429,7 @@ class _HpipmBackend:
         lin(np.zeros(ocp.nz), np.zeros(ocp.np))  # any point: the identity blocks are constant
         self.qp = HpipmOcpQp(
             ocp, jac_rows, jac_cols, hess_rows, hess_cols, lin.jac.copy(),
-            mode="speed", iter_max=ocp.settings.qp_max_iter, inf_bound=CONIC_INF,
+            mode="speed", iter_max=ocp.settings.qp_max_iter, inf_bound=CONIC_INF, tolerance=ocp.settings.qp_tolerance,
         )
 
     def reset(self) -> None:

@@ -95,6 +95,13 @@ class NmpcSettings:
         scenarios the converged steps, 30-170 ms each, made the closed loop no better)
     qp_solver : the QP solver of the real-time iteration (:class:`.rti.QpSolver`: hpipm, osqp, daqp, ...)
     qp_max_iter : iteration cap of the interior-point QP solvers (HPIPM, proxqp)
+    qp_tolerance : HPIPM's tolerances (stationarity, equality, inequality, complementarity; None: its
+        defaults, 1e-8). 1e-3: a real-time iteration takes one QP step from a linearisation, so solving that
+        QP far past the linearisation's own accuracy buys nothing. On 97 QPs of a combined run on
+        paper-fig4 with ice on its arc, 5 iterations median against 7 and 0.46 ms a solve against 0.69,
+        the steps within 7e-4 (median) and 0.022 (max) of the tight ones; on the training scenarios
+        (seed 0; ice-on-curves, mixed, wet-braking-zones 1000-1059, loads 1000-1099) the closed loop's max
+        errors equal the tight solves' within 2 cm on every run but two of mixed (one better, one worse)
     osqp_max_iter : OSQP iteration cap of one RTI solve (a fixed cap keeps runs deterministic)
     osqp_eps : OSQP absolute and relative tolerance
     ipopt_max_iter : ipopt iteration cap of one converged solve
@@ -131,6 +138,7 @@ class NmpcSettings:
     rti_converge_violation: float = 0.0
     qp_solver: str = "hpipm"
     qp_max_iter: int = 50
+    qp_tolerance: float | None = 1e-3
     osqp_max_iter: int = 1000
     osqp_eps: float = 2e-5
     ipopt_max_iter: int = 100
