@@ -96,6 +96,9 @@ def plot_wheel_speeds(result: ExperimentResult, file: FilePath, section: int | N
         ax.plot(t, log["ctrl_ref_l"][on], color=left, ls="--", lw=1.0, label="left, reference")
         ax.plot(t, log["omega_l"][on], color=left, lw=1.5, label="left, actual")
         slips.append((ax, t, (log["slipping"] > 0)[on]))
+        if not len(t):  # the run ended before this section: say so rather than leave the panel blank
+            ax.text(0.5, 0.5, f"not reached: {run.status.value}, {run.message}",
+                    transform=ax.transAxes, ha="center", va="center", fontsize=9, wrap=True)
         ax.set_ylabel("wheel speed (rad/s)")
         ax.set_title(f"{_label(name)}", fontsize=9)
     for ax, t, slip in slips:  # shaded over the shared y range, once every panel has drawn
