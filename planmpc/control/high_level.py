@@ -172,13 +172,15 @@ class HighLevelController(Controller):
         assert self.planner is not None
         surface = self.belief.surface()
         worst = self.hazard.mu_hazard(self.belief.worst_seen(), self.problem.surface.mu) if self.hazard is not None else None
-        self._cautious = False
         if worst is not None:
             cautious = self._cautious_plan(s, v, surface, worst)
             if cautious is not None:
                 self._cautious = True
                 return cautious
-        return replan(self.problem, s, v, self.planner, surface.scaled(self.settings.mu_margin))
+        plan = replan(self.problem, s, v, self.planner, surface.scaled(self.settings.mu_margin))
+        if plan is not None:  # (with no plan the one in force stays, and so does what it was)
+            self._cautious = False
+        return plan
 
     def _cautious_plan(self, s: float, v: float, surface: Surface, worst: float) -> Trajectory | None:
         """The most cautious plan through the curve hazard that still ends ``time_reserve`` before the time limit.
