@@ -82,7 +82,7 @@ def test_the_default_tolerance_takes_fewer_iterations_for_nearly_the_same_steps(
         assert status_tight == status_loose == 0
         iterations["tight"] += n_tight
         iterations["loose"] += n_loose
-        # measured on these QPs: 7e-4 median, 0.022 at most (units of the variables: m, rad, m/s, ...)
+        # measured on all 97 QPs of this run: 7e-4 median, 0.022 at most (units of the variables: m, rad, m/s, ...)
         assert np.max(np.abs(step - ref)) < 0.05
     assert iterations["loose"] < 0.85 * iterations["tight"]
 
