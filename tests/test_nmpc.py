@@ -259,3 +259,28 @@ def test_the_stop_at_the_goal_is_issued_once_and_kept(fig4):
         tracker.update(k * SETTINGS.dt, est, mu, problem.robot.mass_properties)  # the robot still turns at 0.3 rad/s
     assert tracker.stats.stops == 1 and tracker.plan is stop
     assert tracker.wheel_speeds(3 * SETTINGS.dt) == pytest.approx((0.0, 0.0), abs=1e-9)  # at rest by then, as first asked
+
+
+def test_a_robot_that_slid_past_the_goal_is_not_done_and_backs_up(fig4):
+    # Ice on the last metres of the approach: the robot comes to rest 0.18 m past the goal, on the end's
+    # tangent. Done there, the run would end 0.18 m from the goal; the NMPC must bring it back instead.
+    problem, traj, ocp = fig4
+    tracker = NmpcTracker(problem, traj, SETTINGS, SolveMode.RTI, ocp=ocp)
+    end = problem.path.end
+    c, sn = math.cos(float(end.heading)), math.sin(float(end.heading))
+    mu = lambda s: np.full(np.shape(s), 0.8)  # noqa: E731
+    tracker.s = problem.path.length - 0.01
+    t = traj.duration + 1.0  # the plan has ended
+    for past, done in ((0.18, False), (0.03, True)):
+        est = BodyEstimate(float(end.x) + past * c, float(end.y) + past * sn, float(end.heading), 0.0, 0.0, 0.0, 0.0, 0.0, 0.01, 0.01)
+        tracker.update(t, est, mu, problem.robot.mass_properties)
+        t += SETTINGS.dt
+        assert tracker.s == pytest.approx(problem.path.length + past, abs=1e-6)
+        assert tracker.at_goal is done
+    tracker = NmpcTracker(problem, traj, SETTINGS, SolveMode.RTI, ocp=ocp)
+    tracker.s = problem.path.length - 0.01
+    est = BodyEstimate(float(end.x) + 0.18 * c, float(end.y) + 0.18 * sn, float(end.heading), 0.0, 0.0, 0.0, 0.0, 0.0, 0.01, 0.01)
+    tracker.update(traj.duration + 1.0, est, mu, problem.robot.mass_properties)
+    sol = tracker.last
+    assert sol is not None and sol.ok and sol.x is not None
+    assert sol.x[-1, 0] < problem.path.length + 0.1 and np.min(sol.x[:, 3]) < -0.05  # reversing towards the goal

@@ -436,5 +436,12 @@ class NmpcTracker:
 
     @property
     def at_goal(self) -> bool:
-        """The progress has reached the end of the path (within most of the goal tolerance)."""
-        return self.s >= self.problem.path.length - GOAL_FRACTION * self.problem.sim.goal_tolerance
+        """The progress has reached the end of the path (within most of the goal tolerance) and, on a path
+        that ends at rest, not overshot it by more than that.
+
+        A robot that has slid past the goal (a patch on the last metres of the approach: no floor to stop
+        on) is not done: the NMPC brings it back (its goal and overrun weights pull the progress back to
+        the end, ``v_min`` lets it reverse), and the friction evidence goes on meanwhile.
+        """
+        length, tol = self.problem.path.length, GOAL_FRACTION * self.problem.sim.goal_tolerance
+        return self.s >= length - tol and (self.problem.v_end > 0 or self.s <= length + tol)
