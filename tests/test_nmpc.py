@@ -284,3 +284,18 @@ def test_a_robot_that_slid_past_the_goal_is_not_done_and_backs_up(fig4):
     sol = tracker.last
     assert sol is not None and sol.ok and sol.x is not None
     assert sol.x[-1, 0] < problem.path.length + 0.1 and np.min(sol.x[:, 3]) < -0.05  # reversing towards the goal
+
+
+def test_at_the_goal_an_offset_to_the_side_is_held_and_one_along_the_path_driven_out(fig4):
+    # At rest 7 cm beside the goal (inside the tolerance, 10 cm): moving along the path cannot mend a sideways
+    # offset, and shuffling back and forth there ran mixed-2603 into its time limit. 7 cm short of it is driven.
+    problem, traj, ocp = fig4
+    end = problem.path.end
+    c, sn = math.cos(float(end.heading)), math.sin(float(end.heading))
+    mu = lambda s: np.full(np.shape(s), 0.8)  # noqa: E731
+    for (along, side), held in (((0.0, 0.07), True), ((-0.07, 0.0), False)):
+        tracker = NmpcTracker(problem, traj, SETTINGS, SolveMode.RTI, ocp=ocp)
+        tracker.s = problem.path.length - 0.1
+        x, y = float(end.x) + along * c - side * sn, float(end.y) + along * sn + side * c
+        tracker.update(traj.duration + 1.0, BodyEstimate(x, y, float(end.heading), 0.0, 0.0, 0.0, 0.0, 0.0, 0.01, 0.01), mu, problem.robot.mass_properties)
+        assert (tracker.stats.stops == 1) is held and (tracker.stats.solves == 0) is held

@@ -278,9 +278,13 @@ class NmpcTracker:
             if resync or abs(v0 - est.u) > RESYNC_SPEED or abs(w0 - est.r) > RESYNC_YAW_RATE:
                 v0, w0 = est.u, est.r
                 self.stats.resyncs += 1
-        near = math.hypot(est.x - self._end.x, est.y - self._end.y) <= HOLD_FRACTION * self.problem.sim.goal_tolerance
+        tol = self.problem.sim.goal_tolerance
+        distance = math.hypot(est.x - self._end.x, est.y - self._end.y)
+        # Near the goal: well inside the tolerance or, inside most of it, off only to the side, which moving
+        # along the path cannot mend (the NMPC would shuffle back and forth at the goal until the time limit).
+        near = distance <= HOLD_FRACTION * tol or (distance <= GOAL_FRACTION * tol and abs(s - path.length) <= HOLD_FRACTION * tol)
         settled = abs(est.u) < HOLD_SPEED and near
-        if settled and self.problem.v_end <= 0 and self.plan_distance_left <= HOLD_FRACTION * self.problem.sim.goal_tolerance:
+        if settled and self.problem.v_end <= 0 and self.plan_distance_left <= HOLD_FRACTION * tol:
             # The plan (nearly) has ended and the robot is at the goal, nearly at rest: hold still (turning on
             # the spot to fix the heading would only keep it from coming to rest). Judged by the distance the
             # plan has left, not its time: the last millimetres of a plan that ends at rest take a while.
