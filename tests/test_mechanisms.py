@@ -1,7 +1,8 @@
 """Every mechanism of the combined controller has a closed-loop bound that fails without it.
 
-The cases are the bundled experiment problems and eight generated scenarios
-of the training range (family indices 1000 and up; the sweep reports 0-199).
+The cases are the bundled experiment problems, eight generated scenarios
+of the training range (family indices 1000 and up; the sweep reports 0-199)
+and two of the validation range (2600-2799) where a mechanism was found.
 Each bound sits between the shipped controller's error and the error of the
 controller with one mechanism removed (measured with the ``slip_overrides``,
 ``replan``, ``nmpc_settings`` and ``belief_settings`` options of
@@ -41,6 +42,11 @@ BOUNDS = {
     "mixed-1047": 0.04,
     "mixed-1049": 0.10,
     "mixed-1053": 0.30,
+    # The end of a run (771d533, d8d5fb0; tracker unit tests in test_nmpc): the robot comes to rest 0.18 m
+    # past the goal after ice on the last metres (stopped short without the back-up; 0.178 m with it), and
+    # 5 cm beside the goal (timed out shuffling there without the hold; 0.101 m with it).
+    "mixed-2665": 0.21,
+    "mixed-2603": 0.13,
 }
 
 #: Mechanism -> (case whose bound it holds, the options that remove it). Measured without it:
