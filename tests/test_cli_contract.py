@@ -89,7 +89,7 @@ def documented(section: str) -> list[str]:
 #: (section, documented key suffix) -> the keys of the object it names (a distribution: docs/cli.md says so once).
 DISTRIBUTIONS = {
     "sweep --json": (
-        ".max_error", ".excess", ".rms_error", ".final_error", ".wheel_error_rms", ".run_time", ".a_extra_time", ".bounds.bound",
+        ".max_error", ".excess", ".rms_error", ".final_error", ".wheel_error_rms", ".run_time", ".time_over_plan", ".a_extra_time", ".bounds.bound",
         ".bounds.pointmass",
     ),
 }

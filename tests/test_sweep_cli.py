@@ -62,6 +62,18 @@ def test_a_small_sweep_writes_every_run_its_bound_the_summary_and_the_figures(sm
     assert both, "both controllers finish these two scenarios"
     assert extra["mean"] == pytest.approx(sum(times["nmpc"][k] - times["combined"][k] for k in both) / len(both))
     assert fam["controllers"]["nmpc"]["run_time"]["max"] == pytest.approx(max(times["nmpc"].values()))
+    # how much longer than its plan each run took: the plan the NMPC controllers start from, the nominal optimum
+    from planmpc.control.registry import default_plan
+    from planmpc.scenarios.family import load_family
+
+    family = load_family("ice-on-curves")
+    for r in lines:
+        plan = default_plan(r["controller"], family.scenario(int(r["problem"].rsplit("-", 1)[1])).problem)
+        assert r["result"]["plan_time"] == pytest.approx(plan.trajectory.duration, rel=1e-12)
+        assert r["result"]["time"] > r["result"]["plan_time"]  # the NMPC ramps the yaw rate the plan steps at junctions
+    over = [times["nmpc"][k] / next(r["result"]["plan_time"] for r in lines if r["problem"] == k and r["controller"] == "nmpc") - 1 for k in times["nmpc"]]
+    assert fam["controllers"]["nmpc"]["time_over_plan"]["max"] == pytest.approx(max(over))
+    assert "time over plan" in (out / "summary.md").read_text()
     assert summary["sweep"]["ran"] == 4 and summary["sweep"]["requested"] == 4
     assert json.loads((out / "summary.json").read_text()) == summary
     for name in ("summary.md", "max_error_cdf.png", "worst-ice-on-curves.png"):

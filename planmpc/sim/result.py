@@ -89,6 +89,9 @@ class SimResult:
     status : how it ended; ``completed`` is ``status is COMPLETED``
     message : one line on how it ended
     time : simulated time at the end of the run (s)
+    plan_time : duration (s) of the reference the run started from (the controller's first plan); the time
+        limit is this plus ``[sim] time_margin``, and ``time / plan_time - 1`` is how much longer than its
+        plan the run took (None when not known)
     error_max, error_rms : distance (m) from the reference point to the nominal path
         (projection in a moving window), largest and root-mean-square over the run
     error_final : distance (m) from the reference point to the goal at the end
@@ -124,6 +127,7 @@ class SimResult:
     mu_estimate: float | None = None
     mu_patches: tuple[PatchEstimate, ...] = ()
     wheel_error_rms: float | None = None
+    plan_time: float | None = None
     wall_time: float = field(default=0.0, compare=False)
 
     @property
@@ -144,6 +148,7 @@ class SimResult:
             "controller": self.controller,
             "completed": self.completed,
             "time": self.time,
+            "plan_time": self.plan_time,
             "error": {"max": self.error_max, "rms": self.error_rms, "final": self.error_final},
             "slip": {"time": self.slip_time, "events": self.slip_events},
             "wheel_error_rms": self.wheel_error_rms,

@@ -310,5 +310,6 @@ def simulate(
         mu_estimate=mu_estimate,
         mu_patches=mu_patches,
         wheel_error_rms=wheel_rms,
+        plan_time=float(traj.duration),
         wall_time=clock.perf_counter() - wall0,
     )

@@ -56,6 +56,7 @@ def controller_summary(records: Sequence[dict[str, Any]]) -> dict[str, Any]:
         "final_error": distribution([x["error"]["final"] for x in res]),
         "wheel_error_rms": distribution([x.get("wheel_error_rms") for x in res]),
         "run_time": distribution([x["time"] for x in res if x["completed"]]),
+        "time_over_plan": distribution([x["time"] / x["plan_time"] - 1.0 for x in res if x["completed"] and x.get("plan_time")]),
         "mpc": {
             "runs": len(mpc),
             "median_ms": float(np.median([m["median_ms"] for m in mpc])) if mpc else None,
@@ -184,20 +185,22 @@ def summary_markdown(summary: dict[str, Any], command: str | None = None) -> str
             f"{b['beaten']} runs beat their bound by more than {1000 * BOUND_TOLERANCE:g} mm.",
             "",
             "| controller | runs | completed | max error p50 / p90 / p99 / max (m) | excess over bound p50 / p90 / max (m) "
-            "| RMS p50 / p90 (m) | final p50 / p90 (m) | time p50 / p90 (s) | MPC median / p95 ms | failures | fallbacks |",
-            "|---|---:|---:|---|---|---|---|---|---|---:|---:|",
+            "| RMS p50 / p90 (m) | final p50 / p90 (m) | time p50 / p90 (s) | time over plan p50 / p90 | MPC median / p95 ms "
+            "| failures | fallbacks |",
+            "|---|---:|---:|---|---|---|---|---|---|---|---:|---:|",
         ]
         for c, cs in s["controllers"].items():
             if not cs["runs"]:
                 continue
             me, ex, rms, fin, mpc = cs["max_error"], cs["excess"], cs["rms_error"], cs["final_error"], cs["mpc"]
-            rt = cs["run_time"]
+            rt, over = cs["run_time"], cs.get("time_over_plan") or {}
             rate = cs["completed_rate"]
             lines.append(
                 f"| {c} | {cs['runs']} | {_fmt(rate, '.1%') if rate is not None else ''} | "
                 f"{_fmt(me['p50'])} / {_fmt(me['p90'])} / {_fmt(me['p99'])} / {_fmt(me['max'])} | "
                 f"{_fmt(ex['p50'])} / {_fmt(ex['p90'])} / {_fmt(ex['max'])} | {_fmt(rms['p50'])} / {_fmt(rms['p90'])} | "
                 f"{_fmt(fin['p50'])} / {_fmt(fin['p90'])} | {_fmt(rt['p50'], '.2f')} / {_fmt(rt['p90'], '.2f')} | "
+                f"{_fmt(over.get('p50'), '+.0%')} / {_fmt(over.get('p90'), '+.0%')} | "
                 f"{_fmt(mpc['median_ms'], '.2f')}{' / ' + _fmt(mpc['p95_ms'], '.2f') if mpc['runs'] else ''} | "
                 f"{mpc['failures'] if mpc['runs'] else ''} | {mpc['fallbacks'] if mpc['runs'] else ''} |"
             )
