@@ -269,6 +269,10 @@ def format_simulation(result: Any) -> str:
         f"{result.problem}, controller {result.controller}: {verdict} at t = {result.time:.2f} s: {result.message}",
         f"error: max {result.error_max:.4f} m, rms {result.error_rms:.4f} m, final {result.error_final:.4f} m",
         f"slip: {result.slip_time:.2f} s in {result.slip_events} events",
+    ]
+    if result.plan_time:
+        lines.append(f"time: {result.time:.2f} s against the plan's {result.plan_time:.2f} s ({result.time / result.plan_time - 1:+.0%})")
+    lines += [
         f"plant: {result.substeps} RK4 substeps of {1e3 * result.control_period / result.substeps:.3g} ms per "
         f"{1e3 * result.control_period:.3g} ms control period; {result.time:.2f} s simulated in {result.wall_time:.3f} s "
         f"({result.real_time_factor:.0f}x real time)",
