@@ -8,7 +8,8 @@ import math
 import pytest
 
 from planmpc.cli import main
-from planmpc.loader import PROBLEMS_DIR
+from planmpc.loader import PROBLEMS_DIR, load_problem
+from planmpc.planning import plan_heuristic
 
 
 def run_json(capsys, *argv):
@@ -101,9 +102,6 @@ def test_simulate_text_and_fixed_controller(capsys):
     assert main(["simulate", "paper-fig4", "--controller", "fixed"]) == 0
     text = capsys.readouterr().out
     assert "controller fixed" in text and "real time" in text
-    from planmpc.loader import load_problem
-    from planmpc.planning import plan_heuristic
-
     plan = plan_heuristic(load_problem("paper-fig4")).trajectory.duration  # the low levels' reference
     assert f"against the plan's {plan:.2f} s" in text
 

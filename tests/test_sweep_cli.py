@@ -71,7 +71,7 @@ def test_a_small_sweep_writes_every_run_its_bound_the_summary_and_the_figures(sm
         plan = default_plan(r["controller"], family.scenario(int(r["problem"].rsplit("-", 1)[1])).problem)
         assert r["result"]["plan_time"] == pytest.approx(plan.trajectory.duration, rel=1e-12)
         assert r["result"]["time"] > r["result"]["plan_time"]  # the NMPC ramps the yaw rate the plan steps at junctions
-    over = [times["nmpc"][k] / next(r["result"]["plan_time"] for r in lines if r["problem"] == k and r["controller"] == "nmpc") - 1 for k in times["nmpc"]]
+    over = [r["result"]["time"] / r["result"]["plan_time"] - 1 for r in lines if r["controller"] == "nmpc" and r["result"]["completed"]]
     assert fam["controllers"]["nmpc"]["time_over_plan"]["max"] == pytest.approx(max(over))
     assert "time over plan" in (out / "summary.md").read_text()
     assert summary["sweep"]["ran"] == 4 and summary["sweep"]["requested"] == 4

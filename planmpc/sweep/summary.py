@@ -193,14 +193,14 @@ def summary_markdown(summary: dict[str, Any], command: str | None = None) -> str
             if not cs["runs"]:
                 continue
             me, ex, rms, fin, mpc = cs["max_error"], cs["excess"], cs["rms_error"], cs["final_error"], cs["mpc"]
-            rt, over = cs["run_time"], cs.get("time_over_plan") or {}
+            rt, over = cs["run_time"], cs["time_over_plan"]
             rate = cs["completed_rate"]
             lines.append(
                 f"| {c} | {cs['runs']} | {_fmt(rate, '.1%') if rate is not None else ''} | "
                 f"{_fmt(me['p50'])} / {_fmt(me['p90'])} / {_fmt(me['p99'])} / {_fmt(me['max'])} | "
                 f"{_fmt(ex['p50'])} / {_fmt(ex['p90'])} / {_fmt(ex['max'])} | {_fmt(rms['p50'])} / {_fmt(rms['p90'])} | "
                 f"{_fmt(fin['p50'])} / {_fmt(fin['p90'])} | {_fmt(rt['p50'], '.2f')} / {_fmt(rt['p90'], '.2f')} | "
-                f"{_fmt(over.get('p50'), '+.0%')} / {_fmt(over.get('p90'), '+.0%')} | "
+                f"{_fmt(over['p50'], '+.0%')} / {_fmt(over['p90'], '+.0%')} | "
                 f"{_fmt(mpc['median_ms'], '.2f')}{' / ' + _fmt(mpc['p95_ms'], '.2f') if mpc['runs'] else ''} | "
                 f"{mpc['failures'] if mpc['runs'] else ''} | {mpc['fallbacks'] if mpc['runs'] else ''} |"
             )
