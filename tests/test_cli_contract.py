@@ -57,7 +57,11 @@ CASES: dict[str, list[list[str]]] = {
          "--max-slowdown", "1e9"],
     ],
     "bound --json": [["bound", "{fig4_ice}"]],
-    "sweep --json": [["sweep", "paper-fig4", "--controllers", "low,nmpc", "--out", "{tmp}/sweep", "--no-figures"]],
+    "sweep --json": [
+        ["sweep", "paper-fig4", "--controllers", "low,nmpc", "--out", "{tmp}/sweep", "--no-figures"],
+        # ice across the arc: the low level is lost (a run that did not complete), nmpc the better of the pair
+        ["sweep", "{fig4_ice}", "--controllers", "nmpc,low", "--out", "{tmp}/sweep-ice", "--no-figures", "--workers", "1"],
+    ],
     # Not a --json or --csv section: checked against the lines a sweep writes in tests/test_sweep_cli.py.
     "sweep results.jsonl": [],
 }

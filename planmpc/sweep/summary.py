@@ -24,6 +24,10 @@ PERCENTILES = (("p50", 50.0), ("p90", 90.0), ("p99", 99.0))
 WIN_MARGIN = 0.01
 #: A run below its own bound by more than this (m) beats it (a bug in the bound, reported).
 BOUND_TOLERANCE = 0.001
+#: At most this many runs (or cases) are listed by name per controller (or pair); the counts cover all.
+LISTED = 50
+#: At most this many of them in ``summary.md``.
+MD_LISTED = 12
 
 
 def distribution(values: Sequence[float]) -> dict[str, float | None]:
@@ -41,8 +45,39 @@ def _ok(record: dict[str, Any]) -> bool:
     return record.get("result") is not None
 
 
+def _case_name(record: dict[str, Any]) -> str:
+    """``<scenario>`` for seed 0, ``<scenario> s<seed>`` otherwise."""
+    seed = int(record["seed"])
+    return record["problem"] if seed == 0 else f"{record['problem']} s{seed}"
+
+
+def incomplete_runs(records: Sequence[dict[str, Any]]) -> list[dict[str, Any]]:
+    """The runs that did not complete (or raised), by scenario: what each ended as, and how far from the goal.
+
+    Each: ``run`` (scenario, and seed when not 0), ``status`` (the simulation's, or ``raised``), ``message``,
+    ``time`` and ``plan_time`` (s; null when the run raised or has no plan time), ``error_final`` and
+    ``error_max`` (m; null when it raised).
+    """
+    out = []
+    for r in sorted(records, key=lambda r: (r["problem"], int(r["seed"]))):
+        res = r.get("result")
+        if res is not None and res["completed"]:
+            continue
+        out.append({
+            "run": _case_name(r),
+            "status": res["status"] if res is not None else "raised",
+            "message": res["message"] if res is not None else r.get("error"),
+            "time": res["time"] if res is not None else None,
+            "plan_time": res.get("plan_time") if res is not None else None,
+            "error_final": res["error"]["final"] if res is not None else None,
+            "error_max": res["error"]["max"] if res is not None else None,
+        })
+    return out
+
+
 def controller_summary(records: Sequence[dict[str, Any]]) -> dict[str, Any]:
-    """The distribution of one controller's runs (of one family)."""
+    """The distribution of one controller's runs (of one family); ``incomplete`` names up to :data:`LISTED` of
+    the runs that did not complete (:func:`incomplete_runs`)."""
     done = [r for r in records if _ok(r)]
     res = [r["result"] for r in done]
     mpc = [x["mpc"] for x in res if x["mpc"]["solves"] > 0]
@@ -50,6 +85,7 @@ def controller_summary(records: Sequence[dict[str, Any]]) -> dict[str, Any]:
         "runs": len(records),
         "errors": len(records) - len(done),
         "completed_rate": (sum(1 for x in res if x["completed"]) / len(records)) if records else None,
+        "incomplete": incomplete_runs(records)[:LISTED],
         "max_error": distribution([x["error"]["max"] for x in res]),
         "excess": distribution([r["excess"] for r in done if r.get("excess") is not None]),
         "rms_error": distribution([x["error"]["rms"] for x in res]),
@@ -71,7 +107,9 @@ def controller_summary(records: Sequence[dict[str, Any]]) -> dict[str, Any]:
 
 def pair_wins(records: Sequence[dict[str, Any]], controllers: Sequence[str]) -> list[dict[str, Any]]:
     """For each pair (a, b): the share of (scenario, seed) cases where each has the lower max error by > 1 cm,
-    and ``a_extra_time``: the distribution (and mean) of a's run time minus b's (s) where both completed."""
+    ``a_better_cases`` and ``b_better_cases`` (up to :data:`LISTED` of those cases, the largest margin first:
+    ``run`` and ``by``, the other's max error minus the winner's, m), and ``a_extra_time``: the distribution
+    (and mean) of a's run time minus b's (s) where both completed."""
     by_case: dict[tuple[str, int], dict[str, float]] = defaultdict(dict)
     wheel: dict[tuple[str, int], dict[str, float]] = defaultdict(dict)
     finished: dict[tuple[str, int], dict[str, float]] = defaultdict(dict)
@@ -84,9 +122,19 @@ def pair_wins(records: Sequence[dict[str, Any]], controllers: Sequence[str]) -> 
             if r["result"].get("wheel_error_rms") is not None:
                 wheel[case][r["controller"]] = r["result"]["wheel_error_rms"]
     out = []
+    def named(case: tuple[str, int]) -> str:
+        return case[0] if case[1] == 0 else f"{case[0]} s{case[1]}"
+
+    def better(cases: list[tuple[tuple[str, int], float, float]]) -> list[dict[str, Any]]:
+        """The cases (case, winner's error, other's error) the winner wins by more than WIN_MARGIN, largest first."""
+        won = [(case, lose - win) for case, win, lose in cases if win < lose - WIN_MARGIN]
+        won.sort(key=lambda c: (-c[1], c[0]))
+        return [{"run": named(case), "by": by} for case, by in won[:LISTED]]
+
     for i, a in enumerate(controllers):
         for b in controllers[i + 1 :]:
-            pairs = [(c[a], c[b]) for c in by_case.values() if a in c and b in c]
+            both = sorted((case, c[a], c[b]) for case, c in by_case.items() if a in c and b in c)
+            pairs = [(ea, eb) for _, ea, eb in both]
             n = len(pairs)
             a_wins = sum(1 for ea, eb in pairs if ea < eb - WIN_MARGIN)
             b_wins = sum(1 for ea, eb in pairs if eb < ea - WIN_MARGIN)
@@ -99,6 +147,8 @@ def pair_wins(records: Sequence[dict[str, Any]], controllers: Sequence[str]) -> 
                 "a_wins": a_wins / n if n else None,
                 "b_wins": b_wins / n if n else None,
                 "ties": (n - a_wins - b_wins) / n if n else None,
+                "a_better_cases": better([(case, ea, eb) for case, ea, eb in both]),
+                "b_better_cases": better([(case, eb, ea) for case, ea, eb in both]),
                 "a_tracks_wheels_better": sum(1 for wa, wb in wheels if wa < wb) / len(wheels) if wheels else None,
                 "a_extra_time": distribution(extra) | {"mean": float(np.mean(extra)) if extra else None},
             })
@@ -152,15 +202,19 @@ def summarise(records: Sequence[dict[str, Any]], controllers: Sequence[str], fam
 
 
 def _oriented(pairs: Sequence[dict[str, Any]], name: str) -> list[dict[str, Any]]:
-    """The pairs that hold controller ``name``, with it as ``a`` and ``a_loses`` the share where the other wins."""
+    """The pairs that hold controller ``name``, with it as ``a``, ``a_loses`` the share where the other wins and
+    ``a_worse_cases`` those cases."""
     out = []
     for p in pairs:
         if not p["cases"] or name not in (p["a"], p["b"]):
             continue
         if p["a"] == name:
-            out.append({**p, "a_loses": p["b_wins"]})
+            out.append({**p, "a_loses": p["b_wins"], "a_worse_cases": p["b_better_cases"]})
         else:
-            out.append({**p, "a": name, "b": p["a"], "a_wins": p["b_wins"], "a_loses": p["a_wins"], "a_extra_time": None})
+            out.append({
+                **p, "a": name, "b": p["a"], "a_wins": p["b_wins"], "a_loses": p["a_wins"],
+                "a_worse_cases": p["a_better_cases"], "a_extra_time": None,
+            })
     return out
 
 
@@ -223,8 +277,41 @@ def summary_markdown(summary: dict[str, Any], command: str | None = None) -> str
                     adaptive = p["a_tracks_wheels_better"] if p["a"] == "low" else 1.0 - p["a_tracks_wheels_better"]
                     lines += ["", f"The adaptive low level (low) tracks its wheel speeds better (lower RMS) than the fixed PID "
                               f"(fixed) on {adaptive:.1%} of the {p['cases']} cases."]
-            words = [share_worse(p["a"], p["b"], p["a_loses"], p["a_wins"], p["cases"], 100 * WIN_MARGIN) for p in _oriented(s["pairs"], "combined")]
-            if words:
-                lines += [""] + words
+            for p in _oriented(s["pairs"], "combined"):
+                words = share_worse(p["a"], p["b"], p["a_loses"], p["a_wins"], p["cases"], 100 * WIN_MARGIN)
+                worse = p["a_worse_cases"]
+                if worse:
+                    shown = ", ".join(f"{c['run']} (+{c['by']:.3f} m)" for c in worse[:MD_LISTED])
+                    more = round(p["a_loses"] * p["cases"]) - min(len(worse), MD_LISTED)
+                    words += f" Worst first: {shown}{f', and {more} more' if more > 0 else ''}."
+                lines += ["", words]
+        lines += _incomplete_table(s["controllers"])
         lines.append("")
     return "\n".join(lines)
+
+
+def _incomplete_table(controllers: dict[str, Any]) -> list[str]:
+    """``summary.md``'s table of the runs that did not complete (up to :data:`MD_LISTED` per controller)."""
+    rows = []
+    for c, cs in controllers.items():
+        listed = cs["incomplete"]
+        for run in listed[:MD_LISTED]:
+            time = f"{_fmt(run['time'], '.2f')} / {_fmt(run['plan_time'], '.2f')}" if run["time"] is not None else ""
+            rows.append(
+                f"| {c} | {run['run']} | {run['status']} | {time} | {_fmt(run['error_final'])} | {_fmt(run['error_max'])} | "
+                f"{(run['message'] or '').replace('|', '/')} |"
+            )
+        left = cs["runs"] - round((cs["completed_rate"] or 0.0) * cs["runs"]) - min(len(listed), MD_LISTED)
+        if left > 0:
+            rows.append(f"| {c} | and {left} more | | | | | |")
+    if not rows:
+        return []
+    return [
+        "",
+        "Runs that did not complete (reproduce one: `planmpc sweep FAMILY --scenarios I:I+1 --emit DIR`, then "
+        "`planmpc simulate DIR/<run>.toml --controller C`):",
+        "",
+        "| controller | run | status | time / plan (s) | final distance (m) | max error (m) | message |",
+        "|---|---|---|---|---:|---:|---|",
+        *rows,
+    ]
