@@ -2,7 +2,7 @@
 
 The cases are the bundled experiment problems, eight generated scenarios
 of the training range (family indices 1000 and up; the sweep reports 0-199)
-and two of the validation range (2600-2799) where a mechanism was found.
+and three of the validation range (2600-2799) where a mechanism was found.
 Each bound sits between the shipped controller's error and the error of the
 controller with one mechanism removed (measured with the ``slip_overrides``,
 ``replan``, ``nmpc_settings`` and ``belief_settings`` options of
@@ -103,3 +103,13 @@ def test_a_belief_that_never_forgets_does_not_finish():
     r = simulate(case("paper-course"), "combined", seed=0, controller_options={"belief_settings": BeliefSettings(relaxation_length=100.0)})
     assert not r.completed and r.status.value == "timeout"
     assert dataclasses.replace(BeliefSettings(), relaxation_length=3.0) == BeliefSettings()  # the shipped default
+
+
+def test_a_robot_that_slid_far_past_the_goal_backs_up_in_time():
+    # mixed-2741: ice on the path's last metre; nmpc, braking for the goal at the nominal floor's rate, slides
+    # 0.5 m past it. Backing up at v_min (-0.1 m/s) runs into the time limit; at up to v_reverse it completes.
+    problem = case("mixed-2741")
+    r = simulate(problem, "nmpc", seed=0)
+    assert r.completed, r.message
+    slow = simulate(problem, "nmpc", seed=0, controller_options={"nmpc_settings": NmpcSettings(v_reverse=0.1)})
+    assert not slow.completed and slow.status.value == "timeout"

@@ -110,7 +110,7 @@ class FailingSolver:
 
     last_z = None
 
-    def solve(self, p, x0, guess=None):
+    def solve(self, p, x0, guess=None, v_min=None):
         return OcpSolution(SolveStatus.FAILED, None, None, None, 0.1, 0, "forced failure")
 
     def reset(self):
@@ -284,6 +284,29 @@ def test_a_robot_that_slid_past_the_goal_is_not_done_and_backs_up(fig4):
     sol = tracker.last
     assert sol is not None and sol.ok and sol.x is not None
     assert sol.x[-1, 0] < problem.path.length + 0.1 and np.min(sol.x[:, 3]) < -0.05  # reversing towards the goal
+
+
+def test_a_robot_far_past_the_goal_backs_up_at_v_reverse_and_one_near_it_settles_at_v_min(fig4):
+    # 0.5 m past the goal (ice on the last metre, mixed-2741): backing up at v_min (-0.1 m/s) takes 5 s, longer
+    # than the time margin has left; the robot backs up at up to v_reverse instead. Inside the tolerance v_min.
+    problem, traj, ocp = fig4
+    end = problem.path.end
+    c, sn = math.cos(float(end.heading)), math.sin(float(end.heading))
+    mu = lambda s: np.full(np.shape(s), 0.8)  # noqa: E731
+    assert SETTINGS.v_reverse > -SETTINGS.v_min
+    for past, lowest in ((0.5, -SETTINGS.v_reverse), (0.07, SETTINGS.v_min)):
+        tracker = NmpcTracker(problem, traj, SETTINGS, SolveMode.RTI, ocp=ocp)
+        tracker.s = problem.path.length - 0.01
+        est = BodyEstimate(float(end.x) + past * c, float(end.y) + past * sn, float(end.heading), 0.0, 0.0, 0.0, 0.0, 0.0, 0.01, 0.01)
+        tracker.update(traj.duration + 1.0, est, mu, problem.robot.mass_properties)
+        sol = tracker.last
+        assert sol is not None and sol.ok and sol.x is not None
+        assert np.min(sol.x[:, 3]) >= lowest - 1e-6
+        if past > 0.1:
+            assert np.min(sol.x[:, 3]) < 2.0 * SETTINGS.v_min  # faster than v_min allows
+    lbz, _ = ocp.bounds(np.zeros(ocp.ix.shape[1]), -0.7)
+    assert np.all(lbz[ocp.ix[1:, 3]] == -0.7) and lbz[ocp.ix[0, 3]] == 0.0  # every stage but the fixed first
+    assert np.all(ocp.bounds(np.zeros(ocp.ix.shape[1]))[0][ocp.ix[1:, 3]] == SETTINGS.v_min)
 
 
 def test_at_the_goal_an_offset_to_the_side_is_held_and_one_along_the_path_driven_out(fig4):

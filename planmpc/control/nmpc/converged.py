@@ -57,12 +57,13 @@ class IpoptSolver:
         """The last solution vector (None before the first success or after a reset)."""
         return self._z
 
-    def solve(self, p: np.ndarray, x0: np.ndarray, guess: np.ndarray | None = None) -> OcpSolution:
-        """Solve to convergence (or the iteration cap) from ``guess`` (default: the last solution shifted)."""
+    def solve(self, p: np.ndarray, x0: np.ndarray, guess: np.ndarray | None = None, v_min: float | None = None) -> OcpSolution:
+        """Solve to convergence (or the iteration cap) from ``guess`` (default: the last solution shifted);
+        ``v_min`` replaces the settings' lowest speed (None: keep it)."""
         ocp = self.ocp
         t0 = time.perf_counter()
         guess = _start(ocp, self._z, guess, x0)
-        lbz, ubz = ocp.bounds(x0)
+        lbz, ubz = ocp.bounds(x0, v_min)
         args = dict(x0=guess, p=p, lbx=lbz, ubx=ubz, lbg=ocp.lbg, ubg=ocp.ubg)
         if self._lam_g is not None:
             args["lam_g0"] = self._lam_g
@@ -99,12 +100,16 @@ class OptiBaseline:
         opti.minimize(cost)
         opti.subject_to(opti.bounded(ca.DM(ocp.lbg), g, ca.DM(ocp.ubg)))
         lbz, ubz = ocp.lbz, ocp.ubz
+        speeds = ocp.ix[1:, 3]
         finite = np.isfinite(lbz) | np.isfinite(ubz)
+        finite[speeds] = False
         idx = np.flatnonzero(finite)
         opti.subject_to(opti.bounded(ca.DM(lbz[idx]), zz[idx.tolist()], ca.DM(ubz[idx])))
+        v_low = opti.parameter()  # the lowest speed, a parameter: the tracker may widen it (backing up to the goal)
+        opti.subject_to(opti.bounded(v_low, zz[speeds.tolist()], ca.DM(ubz[speeds])))
         opti.subject_to(X[:, 0] == X0)
         opti.solver("ipopt", {**_IPOPT_OPTS, "ipopt.max_iter": ocp.settings.ipopt_max_iter})
-        self._opti, self._X, self._U, self._P, self._X0, self._zz = opti, X, U, P, X0, zz
+        self._opti, self._X, self._U, self._P, self._X0, self._zz, self._v_low = opti, X, U, P, X0, zz, v_low
         self._z: np.ndarray | None = None
 
     def reset(self) -> None:
@@ -116,11 +121,13 @@ class OptiBaseline:
         """The last solution vector (None before the first success or after a reset)."""
         return self._z
 
-    def solve(self, p: np.ndarray, x0: np.ndarray, guess: np.ndarray | None = None) -> OcpSolution:
-        """Solve with Opti (set_value, set_initial, solve), as one would write it by hand."""
+    def solve(self, p: np.ndarray, x0: np.ndarray, guess: np.ndarray | None = None, v_min: float | None = None) -> OcpSolution:
+        """Solve with Opti (set_value, set_initial, solve), as one would write it by hand; ``v_min`` replaces
+        the settings' lowest speed (None: keep it)."""
         ocp = self.ocp
         t0 = time.perf_counter()
         guess = _start(ocp, self._z, guess, x0)
+        self._opti.set_value(self._v_low, ocp.settings.v_min if v_min is None else v_min)
         self._opti.set_value(self._P, p)
         self._opti.set_value(self._X0, x0)
         self._opti.set_initial(self._zz, guess)

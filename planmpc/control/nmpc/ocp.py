@@ -308,9 +308,12 @@ class Ocp:
         """The OCP for these arguments, built once per process (see :func:`_shared_ocp`)."""
         return _shared_ocp(robot, limits, settings)
 
-    def bounds(self, x0: FloatArray) -> tuple[FloatArray, FloatArray]:
-        """The simple bounds of z with the initial state fixed at ``x0`` (nx,)."""
+    def bounds(self, x0: FloatArray, v_min: float | None = None) -> tuple[FloatArray, FloatArray]:
+        """The simple bounds of z with the initial state fixed at ``x0`` (nx,); ``v_min`` replaces the
+        settings' lowest speed on every stage (None: keep it)."""
         lbz, ubz = self.lbz.copy(), self.ubz.copy()
+        if v_min is not None:
+            lbz[self.ix[1:, 3]] = v_min
         lbz[self.ix[0]] = ubz[self.ix[0]] = x0
         return lbz, ubz
 

@@ -198,7 +198,7 @@ class RtiSolver:
         """The last solution vector (None before the first success or after a reset)."""
         return self._z
 
-    def solve(self, p: np.ndarray, x0: np.ndarray, guess: np.ndarray | None = None) -> OcpSolution:
+    def solve(self, p: np.ndarray, x0: np.ndarray, guess: np.ndarray | None = None, v_min: float | None = None) -> OcpSolution:
         """One real-time iteration.
 
         Parameters
@@ -210,6 +210,8 @@ class RtiSolver:
         guess
             Linearisation point; default: the previous solution shifted by one
             stage. Required on the first call and after :meth:`reset`.
+        v_min
+            The lowest speed (m/s) on every stage in place of the settings' ``v_min`` (None: keep it).
         """
         t0 = time.perf_counter()
         ocp = self.ocp
@@ -220,7 +222,7 @@ class RtiSolver:
             guess = ocp.shifted(self._z)
         z = guess.copy()
         z[ocp.ix[0]] = x0
-        lbz, ubz = ocp.bounds(x0)
+        lbz, ubz = ocp.bounds(x0, v_min)
         settings = ocp.settings
         iterations, message, ok = 0, "", False
         # One iteration normally; more (up to rti_max_iterations) only while the solution's nonlinear
@@ -244,7 +246,7 @@ class RtiSolver:
             # The linearisation is far from the truth (the belief dropped and the previous plan is far from
             # feasible): a step taken from it would promise what the floor cannot give. Solve this one to
             # convergence instead (rare: the RTI goes on from its solution at the next step).
-            sol = self._nlp().solve(p, x0, z)
+            sol = self._nlp().solve(p, x0, z, v_min)
             self.converged_steps += 1
             if sol.ok and sol.x is not None and sol.u is not None:
                 z = ocp.pack(sol.x, sol.u)

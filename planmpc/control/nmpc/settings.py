@@ -61,6 +61,9 @@ class NmpcSettings:
     slack_l1, slack_l2 : penalties of the friction-constraint slack (exact L1 plus quadratic)
     mu_margin : the friction circle uses mu_margin * mu (a safety factor on the belief)
     v_min : lowest speed the NMPC may plan (m/s; slightly negative lets it settle at the goal)
+    v_reverse : how fast (m/s) the NMPC may back up once the robot has slid past the goal of a path that
+        ends at rest by more than most of the goal tolerance (ice on the last metres of the approach): it
+        backs up along the end's tangent, a straight line, instead of creeping back at ``v_min``
     sideslip : predict the tyres' sideslip near the friction limit (see :func:`.ocp.sideslip_velocity`)
     belief_stage : the stages before it (0.3 s by default) keep the nominal floor's friction circle (or the
         belief's where it is higher). The robot cannot change what the next few tenths of a second ask of
@@ -129,6 +132,7 @@ class NmpcSettings:
     slack_l2: float = 1000.0
     mu_margin: float = 0.85
     v_min: float = -0.1
+    v_reverse: float = 0.5
     sideslip: bool = True
     slip_compensation: bool = True
     belief_stage: int = 4
