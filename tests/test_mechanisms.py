@@ -111,5 +111,13 @@ def test_a_robot_that_slid_far_past_the_goal_backs_up_in_time():
     problem = case("mixed-2741")
     r = simulate(problem, "nmpc", seed=0)
     assert r.completed, r.message
+    assert r.mpc.failures == 0
     slow = simulate(problem, "nmpc", seed=0, controller_options={"nmpc_settings": NmpcSettings(v_reverse=0.1)})
     assert not slow.completed and slow.status.value == "timeout"
+
+
+def test_backing_up_to_the_goal_never_makes_a_solve_infeasible():
+    # mixed-2866: back within the tolerance while still reversing faster than v_min, a bound at v_min made the
+    # first stage infeasible (4 failed solves); the bound follows the speed there.
+    r = simulate(case("mixed-2866"), "nmpc", seed=0)
+    assert r.completed and r.mpc.failures == 0, (r.message, r.mpc.failures)

@@ -304,6 +304,12 @@ def test_a_robot_far_past_the_goal_backs_up_at_v_reverse_and_one_near_it_settles
         assert np.min(sol.x[:, 3]) >= lowest - 1e-6
         if past > 0.1:
             assert np.min(sol.x[:, 3]) < 2.0 * SETTINGS.v_min  # faster than v_min allows
+    # Back within the tolerance while still backing up faster than v_min: the bound follows the speed (a bound
+    # above it would make the first stage infeasible: the QP failed there, mixed-2866); ahead of the goal v_min.
+    length = problem.path.length
+    assert tracker._v_min(length + 0.05, -0.4) == -0.4
+    assert tracker._v_min(length + 0.05, 0.0) is None and tracker._v_min(length - 1.0, 0.5) is None
+    assert tracker._v_min(length + 0.5, 0.0) == -SETTINGS.v_reverse
     lbz, _ = ocp.bounds(np.zeros(ocp.ix.shape[1]), -0.7)
     assert np.all(lbz[ocp.ix[1:, 3]] == -0.7) and lbz[ocp.ix[0, 3]] == 0.0  # every stage but the fixed first
     assert np.all(ocp.bounds(np.zeros(ocp.ix.shape[1]))[0][ocp.ix[1:, 3]] == SETTINGS.v_min)
