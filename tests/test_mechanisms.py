@@ -116,8 +116,9 @@ def test_a_robot_that_slid_far_past_the_goal_backs_up_in_time():
     assert not slow.completed and slow.status.value == "timeout"
 
 
-def test_backing_up_to_the_goal_never_makes_a_solve_infeasible():
-    # mixed-2866: back within the tolerance while still reversing faster than v_min, a bound at v_min made the
-    # first stage infeasible (4 failed solves); the bound follows the speed there.
-    r = simulate(case("mixed-2866"), "nmpc", seed=0)
+@pytest.mark.parametrize("name", ["mixed-2866", "loads-2931"])
+def test_an_initial_state_outside_the_bounds_never_makes_a_solve_infeasible(name):
+    # mixed-2866: back within the goal's tolerance while still reversing faster than v_min (4 failed solves);
+    # loads-2931: a slide under a load spins the robot past omega_max (3 failed solves). Now none.
+    r = simulate(case(name), "nmpc", seed=0)
     assert r.completed and r.mpc.failures == 0, (r.message, r.mpc.failures)

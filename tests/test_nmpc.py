@@ -304,15 +304,31 @@ def test_a_robot_far_past_the_goal_backs_up_at_v_reverse_and_one_near_it_settles
         assert np.min(sol.x[:, 3]) >= lowest - 1e-6
         if past > 0.1:
             assert np.min(sol.x[:, 3]) < 2.0 * SETTINGS.v_min  # faster than v_min allows
-    # Back within the tolerance while still backing up faster than v_min: the bound follows the speed (a bound
-    # above it would make the first stage infeasible: the QP failed there, mixed-2866); ahead of the goal v_min.
     length = problem.path.length
-    assert tracker._v_min(length + 0.05, -0.4) == -0.4
-    assert tracker._v_min(length + 0.05, 0.0) is None and tracker._v_min(length - 1.0, 0.5) is None
-    assert tracker._v_min(length + 0.5, 0.0) == -SETTINGS.v_reverse
+    assert tracker._v_min(length + 0.05) is None and tracker._v_min(length - 1.0) is None
+    assert tracker._v_min(length + 0.5) == -SETTINGS.v_reverse
     lbz, _ = ocp.bounds(np.zeros(ocp.ix.shape[1]), -0.7)
     assert np.all(lbz[ocp.ix[1:, 3]] == -0.7) and lbz[ocp.ix[0, 3]] == 0.0  # every stage but the fixed first
     assert np.all(ocp.bounds(np.zeros(ocp.ix.shape[1]))[0][ocp.ix[1:, 3]] == SETTINGS.v_min)
+
+
+def test_an_initial_state_outside_the_bounds_is_brought_back_at_the_limits_rates(fig4):
+    # A slide spins the robot past omega_max (loads-2931: 2.5 rad/s against 2.0), or it is still backing up
+    # faster than v_min when back at the goal (mixed-2866): asked to be inside the bounds at the first stage,
+    # the QP was infeasible (HPIPM: minimum step length). Each stage's bound widens to what it can reach.
+    problem, _, ocp = fig4
+    lim, dt = problem.limits, SETTINGS.dt
+    x0 = np.zeros(ocp.ix.shape[1])
+    x0[3], x0[4] = -0.4, 2.5
+    lbz, ubz = ocp.bounds(x0)
+    k = np.arange(1, SETTINGS.horizon + 1)
+    assert np.allclose(lbz[ocp.ix[1:, 3]], np.minimum(SETTINGS.v_min, -0.4 + lim.a_max * dt * k))
+    assert np.allclose(ubz[ocp.ix[1:, 4]], np.maximum(lim.omega_max, 2.5 - lim.alpha_max * dt * k))
+    assert ubz[ocp.ix[-1, 4]] == lim.omega_max or 2.5 - lim.alpha_max * dt * SETTINGS.horizon > lim.omega_max
+    assert np.all(ubz[ocp.ix[1:, 3]] == lim.v_max) and np.all(lbz[ocp.ix[1:, 4]] == -lim.omega_max)  # the other sides kept
+    x0[3], x0[4] = 1.0, 0.5  # inside: the bounds of the settings
+    lbz, ubz = ocp.bounds(x0)
+    assert np.array_equal(lbz[ocp.ix[1:]], ocp.lbz[ocp.ix[1:]]) and np.array_equal(ubz[ocp.ix[1:]], ocp.ubz[ocp.ix[1:]])
 
 
 def test_at_the_goal_an_offset_to_the_side_is_held_and_one_along_the_path_driven_out(fig4):

@@ -310,10 +310,21 @@ class Ocp:
 
     def bounds(self, x0: FloatArray, v_min: float | None = None) -> tuple[FloatArray, FloatArray]:
         """The simple bounds of z with the initial state fixed at ``x0`` (nx,); ``v_min`` replaces the
-        settings' lowest speed on every stage (None: keep it)."""
+        settings' lowest speed on every stage (None: keep it).
+
+        An initial speed or yaw rate outside its bounds (a slide that spun the robot past ``omega_max``, a
+        robot still backing up faster than ``v_min``) is brought back at the limits' rates (``a_max``,
+        ``alpha_max``): stage k's bound is widened to what the stages can reach from ``x0`` by then. Asked
+        to be inside at the first stage, the QP would be infeasible (HPIPM's "minimum step length").
+        """
         lbz, ubz = self.lbz.copy(), self.ubz.copy()
         if v_min is not None:
             lbz[self.ix[1:, 3]] = v_min
+        ramp = self.settings.dt * np.arange(1, self.settings.horizon + 1)
+        for col, rate in ((3, self.limits.a_max), (4, self.limits.alpha_max)):
+            idx = self.ix[1:, col]
+            lbz[idx] = np.minimum(lbz[idx], x0[col] + rate * ramp)
+            ubz[idx] = np.maximum(ubz[idx], x0[col] - rate * ramp)
         lbz[self.ix[0]] = ubz[self.ix[0]] = x0
         return lbz, ubz
 

@@ -327,7 +327,7 @@ class NmpcTracker:
             },
             out=self._p,
         )
-        sol = self.solver.solve(p, x0, guess, self._v_min(s, v0))
+        sol = self.solver.solve(p, x0, guess, self._v_min(s))
         self.last = sol
         self.stats.solves += 1
         self.stats.solve_ms.append(sol.solve_ms)
@@ -347,18 +347,16 @@ class NmpcTracker:
         elif self.plan is None or t >= self.plan.t_end:
             self._stop(t, est)
 
-    def _v_min(self, s: float, v0: float) -> float | None:
+    def _v_min(self, s: float) -> float | None:
         """The lowest speed of this solve: ``-v_reverse`` once the robot has slid past the goal of a path that
         ends at rest by more than most of the tolerance (it backs up along the end's tangent, a straight line,
-        and is not done until it is back: :attr:`at_goal`); back within it, the initial speed ``v0`` (m/s) while
-        that is still below ``v_min`` (the robot still backing up faster: a bound above it would make the first
-        stage infeasible); None (the settings' ``v_min``) otherwise."""
+        and is not done until it is back: :attr:`at_goal`); None (the settings' ``v_min``) otherwise. Back
+        within the tolerance while still reversing faster than ``v_min``, :meth:`.ocp.Ocp.bounds` brings the
+        speed back to it at ``a_max``."""
         length, tol = self.problem.path.length, GOAL_FRACTION * self.problem.sim.goal_tolerance
-        if self.problem.v_end > 0:
+        if self.problem.v_end > 0 or s <= length + tol:
             return None
-        if s > length + tol:
-            return -self.settings.v_reverse
-        return v0 if v0 < self.settings.v_min else None
+        return -self.settings.v_reverse
 
     def _slips(self, sol: OcpSolution, mu: FloatArray, props: MassProperties) -> tuple[FloatArray, FloatArray]:
         """The longitudinal slip each wheel needs for each stage's planned forces (brush model, at the belief).
