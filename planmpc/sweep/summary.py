@@ -45,10 +45,20 @@ def _ok(record: dict[str, Any]) -> bool:
     return record.get("result") is not None
 
 
-def _case_name(record: dict[str, Any]) -> str:
+def _named(problem: str, seed: int) -> str:
     """``<scenario>`` for seed 0, ``<scenario> s<seed>`` otherwise."""
-    seed = int(record["seed"])
-    return record["problem"] if seed == 0 else f"{record['problem']} s{seed}"
+    return problem if seed == 0 else f"{problem} s{seed}"
+
+
+def _case_name(record: dict[str, Any]) -> str:
+    return _named(record["problem"], int(record["seed"]))
+
+
+def _won(cases: Sequence[tuple[tuple[str, int], float, float]]) -> list[dict[str, Any]]:
+    """Of ``(case, winner's max error, other's)``, the cases won by more than :data:`WIN_MARGIN`, the largest
+    margin first (up to :data:`LISTED`): ``run`` and ``by`` (m)."""
+    won = sorted(((case, lose - win) for case, win, lose in cases if win < lose - WIN_MARGIN), key=lambda c: (-c[1], c[0]))
+    return [{"run": _named(*case), "by": by} for case, by in won[:LISTED]]
 
 
 def incomplete_runs(records: Sequence[dict[str, Any]]) -> list[dict[str, Any]]:
@@ -122,15 +132,6 @@ def pair_wins(records: Sequence[dict[str, Any]], controllers: Sequence[str]) -> 
             if r["result"].get("wheel_error_rms") is not None:
                 wheel[case][r["controller"]] = r["result"]["wheel_error_rms"]
     out = []
-    def named(case: tuple[str, int]) -> str:
-        return case[0] if case[1] == 0 else f"{case[0]} s{case[1]}"
-
-    def better(cases: list[tuple[tuple[str, int], float, float]]) -> list[dict[str, Any]]:
-        """The cases (case, winner's error, other's error) the winner wins by more than WIN_MARGIN, largest first."""
-        won = [(case, lose - win) for case, win, lose in cases if win < lose - WIN_MARGIN]
-        won.sort(key=lambda c: (-c[1], c[0]))
-        return [{"run": named(case), "by": by} for case, by in won[:LISTED]]
-
     for i, a in enumerate(controllers):
         for b in controllers[i + 1 :]:
             both = sorted((case, c[a], c[b]) for case, c in by_case.items() if a in c and b in c)
@@ -147,8 +148,8 @@ def pair_wins(records: Sequence[dict[str, Any]], controllers: Sequence[str]) -> 
                 "a_wins": a_wins / n if n else None,
                 "b_wins": b_wins / n if n else None,
                 "ties": (n - a_wins - b_wins) / n if n else None,
-                "a_better_cases": better([(case, ea, eb) for case, ea, eb in both]),
-                "b_better_cases": better([(case, eb, ea) for case, ea, eb in both]),
+                "a_better_cases": _won([(case, ea, eb) for case, ea, eb in both]),
+                "b_better_cases": _won([(case, eb, ea) for case, ea, eb in both]),
                 "a_tracks_wheels_better": sum(1 for wa, wb in wheels if wa < wb) / len(wheels) if wheels else None,
                 "a_extra_time": distribution(extra) | {"mean": float(np.mean(extra)) if extra else None},
             })

@@ -123,7 +123,9 @@ class OptiBaseline:
 
     def solve(self, p: np.ndarray, x0: np.ndarray, guess: np.ndarray | None = None, v_min: float | None = None) -> OcpSolution:
         """Solve with Opti (set_value, set_initial, solve), as one would write it by hand; ``v_min`` replaces
-        the settings' lowest speed (None: keep it)."""
+        the settings' lowest speed (None: keep it). The bounds are the settings' otherwise: not widened to what
+        the stages can reach from ``x0`` as :meth:`.ocp.Ocp.bounds` does for the other solvers (the baseline
+        keeps the straightforward formulation)."""
         ocp = self.ocp
         t0 = time.perf_counter()
         guess = _start(ocp, self._z, guess, x0)
