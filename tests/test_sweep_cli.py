@@ -13,6 +13,8 @@ from pathlib import Path
 import pytest
 
 from planmpc.cli import main
+from planmpc.control.registry import default_plan
+from planmpc.scenarios.family import load_family
 from tests.sweep_helpers import deterministic
 
 SMALL = ["sweep", "ice-on-curves", "--scenarios", "0:2", "--controllers", "nmpc,combined", "--workers", "2", "-q"]
@@ -63,9 +65,6 @@ def test_a_small_sweep_writes_every_run_its_bound_the_summary_and_the_figures(sm
     assert extra["mean"] == pytest.approx(sum(times["nmpc"][k] - times["combined"][k] for k in both) / len(both))
     assert fam["controllers"]["nmpc"]["run_time"]["max"] == pytest.approx(max(times["nmpc"].values()))
     # how much longer than its plan each run took: the plan the NMPC controllers start from, the nominal optimum
-    from planmpc.control.registry import default_plan
-    from planmpc.scenarios.family import load_family
-
     family = load_family("ice-on-curves")
     for r in lines:
         plan = default_plan(r["controller"], family.scenario(int(r["problem"].rsplit("-", 1)[1])).problem)

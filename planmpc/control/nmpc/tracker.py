@@ -348,15 +348,17 @@ class NmpcTracker:
             self._stop(t, est)
 
     def _v_min(self, s: float) -> float | None:
-        """The lowest speed of this solve: ``-v_reverse`` once the robot has slid past the goal of a path that
-        ends at rest by more than most of the tolerance (it backs up along the end's tangent, a straight line,
-        and is not done until it is back: :attr:`at_goal`); None (the settings' ``v_min``) otherwise. Back
+        """The lowest speed of this solve at progress ``s``: ``-v_reverse`` once the robot is :meth:`past_goal`
+        (it backs up along the end's tangent, a straight line); None (the settings' ``v_min``) otherwise. Back
         within the tolerance while still reversing faster than ``v_min``, :meth:`.ocp.Ocp.bounds` brings the
         speed back to it at ``a_max``."""
-        length, tol = self.problem.path.length, GOAL_FRACTION * self.problem.sim.goal_tolerance
-        if self.problem.v_end > 0 or s <= length + tol:
-            return None
-        return -self.settings.v_reverse
+        return -self.settings.v_reverse if self.past_goal(s) else None
+
+    def past_goal(self, s: float) -> bool:
+        """Whether progress ``s`` (m) has slid past the goal of a path that ends at rest by more than most of
+        the goal tolerance: not done (:attr:`at_goal`), and backing up."""
+        tol = GOAL_FRACTION * self.problem.sim.goal_tolerance
+        return self.problem.v_end <= 0 and s > self.problem.path.length + tol
 
     def _slips(self, sol: OcpSolution, mu: FloatArray, props: MassProperties) -> tuple[FloatArray, FloatArray]:
         """The longitudinal slip each wheel needs for each stage's planned forces (brush model, at the belief).
@@ -456,7 +458,7 @@ class NmpcTracker:
 
         A robot that has slid past the goal (a patch on the last metres of the approach: no floor to stop
         on) is not done: the NMPC brings it back (its goal and overrun weights pull the progress back to
-        the end, ``v_min`` lets it reverse), and the friction evidence goes on meanwhile.
+        the end, ``v_reverse`` lets it reverse: :meth:`past_goal`), and the friction evidence goes on meanwhile.
         """
-        length, tol = self.problem.path.length, GOAL_FRACTION * self.problem.sim.goal_tolerance
-        return self.s >= length - tol and (self.problem.v_end > 0 or self.s <= length + tol)
+        tol = GOAL_FRACTION * self.problem.sim.goal_tolerance
+        return self.s >= self.problem.path.length - tol and not self.past_goal(self.s)
