@@ -11,6 +11,7 @@ intervals are shared out over the pieces in proportion to their lengths
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import cached_property
 from typing import Literal
 
 import numpy as np
@@ -59,10 +60,12 @@ class Grid:
         """Number of intervals N."""
         return len(self.piece)
 
-    @property
+    @cached_property
     def ds(self) -> FloatArray:
-        """Interval lengths (m), shape (N,)."""
-        return np.diff(self.s)
+        """Interval lengths (m), shape (N,) (computed once, read-only)."""
+        ds = np.diff(self.s)
+        ds.setflags(write=False)
+        return ds
 
 
 def build_grid(pieces: Pieces, n: int) -> Grid:

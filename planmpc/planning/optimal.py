@@ -212,14 +212,17 @@ def section_table(setup: OptimalSetup, v: FloatArray) -> SectionTable:
     ds = grid.ds
     a = (v[1:] ** 2 - v[:-1] ** 2) / (2.0 * ds)
     dt = 2.0 * ds / (v[:-1] + v[1:])
-    sec = sec_of_piece[grid.piece]
-    kinds = {"accel": a > _CRUISE_TOL, "cruise": np.abs(a) <= _CRUISE_TOL, "decel": a < -_CRUISE_TOL}
-    dist = {k: np.asarray(np.bincount(sec, weights=ds * m, minlength=n_sec), dtype=float) for k, m in kinds.items()}
-    dur = {k: np.asarray(np.bincount(sec, weights=dt * m, minlength=n_sec), dtype=float) for k, m in kinds.items()}
-    v_peak = np.zeros(n_sec)
-    np.maximum.at(v_peak, np.concatenate([sec, sec]), np.concatenate([v[:-1], v[1:]]))
     first = np.searchsorted(grid.s, path.boundaries[:-1], side="left")
     last = np.searchsorted(grid.s, path.boundaries[1:], side="left")
+    # The grid's intervals run in order along the path, so each section's are one run of them: sums and
+    # maxima over the runs (sections with no interval keep 0).
+    sec = sec_of_piece[grid.piece]
+    runs = np.flatnonzero(np.concatenate([[True], sec[1:] != sec[:-1]]))
+    accel, cruise, decel = a > _CRUISE_TOL, np.abs(a) <= _CRUISE_TOL, a < -_CRUISE_TOL
+    sums = np.zeros((6, n_sec))
+    sums[:, sec[runs]] = np.add.reduceat(np.stack([ds * accel, ds * cruise, ds * decel, dt * accel, dt * cruise, dt * decel]), runs, axis=1)
+    v_peak = np.zeros(n_sec)
+    v_peak[sec[runs]] = np.maximum.reduceat(np.maximum(v[:-1], v[1:]), runs)
     return SectionTable(
         curvature=path.curvatures.copy(),
         length=path.section_lengths.copy(),
@@ -228,10 +231,10 @@ def section_table(setup: OptimalSetup, v: FloatArray) -> SectionTable:
         v_entry=v[first],
         v_peak=v_peak,
         v_exit=v[np.minimum(last, len(v) - 1)],
-        d_accel=dist["accel"],
-        d_cruise=dist["cruise"],
-        d_decel=dist["decel"],
-        t_accel=dur["accel"],
-        t_cruise=dur["cruise"],
-        t_decel=dur["decel"],
+        d_accel=sums[0],
+        d_cruise=sums[1],
+        d_decel=sums[2],
+        t_accel=sums[3],
+        t_cruise=sums[4],
+        t_decel=sums[5],
     )

@@ -156,40 +156,37 @@ def build_pieces(problem: Problem) -> Pieces:
     gain_l = (1.0 - kappa * half) / robot.wheel_radius
 
     n = len(start)
-    coeffs: dict[str, list[FloatArray]] = {k: [np.zeros(n) for _ in range(4)] for k in (*FORCE_NAMES, "i_r", "i_l", "u_r", "u_l")}
-    still: dict[str, list[FloatArray]] = {k: [np.zeros(n) for _ in range(4)] for k in FORCE_NAMES}
+    names = (*FORCE_NAMES, "i_r", "i_l", "u_r", "u_l")
+    n_forces = len(FORCE_NAMES)
+    coeffs = np.zeros((len(names), 4, n))  # (quantities, c0 ca cb cv, pieces)
+    still = np.zeros((n_forces, 4, n))
+    with_sqrt = (np.arange(len(names)) >= n_forces)[:, None]
+    # Every (v, a) sample in one evaluation: rows of (samples, pieces) arrays (elementwise, so the
+    # same numbers as one evaluation per sample).
+    grid_va = ((1.0, 0.0), (2.0, 0.0), (3.0, 0.0), (1.0, 1.0), (0.0, 0.0), (0.0, 1.0))
+    v_s = np.array([v for v, _ in grid_va])[:, None]
+    a_s = np.array([a for _, a in grid_va])[:, None]
     # One vectorised evaluation per distinct set of mass properties (usually one to three).
     for p in sorted(set(props), key=props.index):
         sel = np.flatnonzero([q == p for q in props])
         k = kappa[sel]
-
-        # Every (v, a) sample in one evaluation: rows of (samples, pieces) arrays (elementwise, so the
-        # same numbers as one evaluation per sample).
-        grid_va = ((1.0, 0.0), (2.0, 0.0), (3.0, 0.0), (1.0, 1.0), (0.0, 0.0), (0.0, 1.0))
-        v_s = np.array([v for v, _ in grid_va])[:, None]
-        a_s = np.array([a for _, a in grid_va])[:, None]
         shape = (len(grid_va), len(k))
         f = wheel_forces(robot, p, v_s, a_s, k[None, :])
-        table = {name: np.broadcast_to(getattr(f, name), shape).astype(float) for name in FORCE_NAMES}
-        for side, fx, w, wd in (("r", f.fx_r, f.omega_r, f.omega_dot_r), ("l", f.fx_l, f.omega_l, f.omega_dot_l)):
+        q = np.empty((len(names), *shape))  # (quantities, samples, pieces)
+        for row, name in enumerate(FORCE_NAMES):
+            q[row] = getattr(f, name)
+        for side, fx, w, wd in ((0, f.fx_r, f.omega_r, f.omega_dot_r), (1, f.fx_l, f.omega_l, f.omega_dot_l)):
             tau = wheel_torque(robot, fx, w, wd)
-            table[f"i_{side}"] = np.broadcast_to(motor_current(robot.motor, tau), shape).astype(float)
-            table[f"u_{side}"] = np.broadcast_to(motor_voltage(robot.motor, tau, w), shape).astype(float)
+            q[n_forces + side] = motor_current(robot.motor, tau)
+            q[n_forces + 2 + side] = motor_voltage(robot.motor, tau, w)
         # The fits of :func:`_fit` for every quantity at once, rows of (quantities, pieces) arrays.
-        names = tuple(coeffs)
-        q = np.stack([table[name] for name in names])  # (quantities, samples, pieces)
         q1, q2, q3, q11 = q[:, 0], q[:, 1], q[:, 2], q[:, 3]
-        with_sqrt = np.array([name not in FORCE_NAMES for name in names])[:, None]
         cb = np.where(with_sqrt, 0.5 * (q3 - 2.0 * q2 + q1), (q2 - q1) / 3.0)
         cv = np.where(with_sqrt, (q2 - q1) - 3.0 * cb, 0.0)
-        fitted = (q1 - cb - cv, q11 - q1, cb, cv)
-        for row, name in enumerate(names):
-            for slot, value in zip(coeffs[name], fitted):
-                slot[sel] = value[row]
-        for name in FORCE_NAMES:
-            still[name][0][sel] = table[name][4]  # (v, a) = (0, 0)
-            still[name][1][sel] = table[name][5] - table[name][4]  # (0, 1) - (0, 0)
-    affine = {name: Affine(*c) for name, c in coeffs.items()}
+        coeffs[:, :, sel] = np.stack((q1 - cb - cv, q11 - q1, cb, cv), axis=1)
+        still[:, 0, sel] = q[:n_forces, 4]  # (v, a) = (0, 0)
+        still[:, 1, sel] = q[:n_forces, 5] - q[:n_forces, 4]  # (0, 1) - (0, 0)
+    affine = {name: Affine(*coeffs[row]) for row, name in enumerate(names)}
     # Coulomb friction torque with the sign of each wheel's rolling direction.
     tau_c = [robot.motor.coulomb_friction * np.sign(g) for g in (gain_r, gain_l)]
     forces = {name: affine[name] for name in FORCE_NAMES}
@@ -201,7 +198,7 @@ def build_pieces(problem: Problem) -> Pieces:
         mu=mu,
         props=props,
         forces=forces,
-        forces_still={name: Affine(*c) for name, c in still.items()},
+        forces_still={name: Affine(*still[row]) for row, name in enumerate(FORCE_NAMES)},
         current=(affine["i_r"], affine["i_l"]),
         voltage=(affine["u_r"], affine["u_l"]),
         wheel_gain=(gain_r, gain_l),

@@ -137,19 +137,39 @@ class IntervalModel:
                     self._accel_box = self._accel_box.intersect(iv)
             self.box = self.box.intersect(iv)
         self._other_simple = [c for c in self._simple if not isinstance(c, (SpeedCap, AccelBox))]
-        piece = grid.piece
-        n = grid.n
+
+    @cached_property
+    def _queries(self) -> tuple[IntArray, IntArray, IntArray, IntArray]:
+        """(left, right, q_node, q_piece), built on first use (the numpy passes' layout; the compiled ones need none)."""
+        piece = self.grid.piece
+        n = self.grid.n
         change = np.concatenate([[True], piece[1:] != piece[:-1]])
         # Left queries: one per node 0..N-1; a node where the piece changes also gets a right query.
         left = np.arange(n)
         extra = np.flatnonzero(np.concatenate([change[1:], [True]]))  # intervals whose end is a piece change
         right = left + 1
-        right_extra = n + np.arange(len(extra))
-        right[extra] = right_extra
-        self.left = left
-        self.right = right
-        self.q_node = np.concatenate([np.arange(n), extra + 1])
-        self.q_piece = np.concatenate([piece, piece[extra]])
+        right[extra] = n + np.arange(len(extra))
+        return left, right, np.concatenate([np.arange(n), extra + 1]), np.concatenate([piece, piece[extra]])
+
+    @property
+    def left(self) -> IntArray:
+        """Query of each interval's start node, shape (N,)."""
+        return self._queries[0]
+
+    @property
+    def right(self) -> IntArray:
+        """Query of each interval's end node, shape (N,)."""
+        return self._queries[1]
+
+    @property
+    def q_node(self) -> IntArray:
+        """Node of each query, shape (Q,)."""
+        return self._queries[2]
+
+    @property
+    def q_piece(self) -> IntArray:
+        """Piece of each query, shape (Q,)."""
+        return self._queries[3]
 
     @property
     def n_queries(self) -> int:
