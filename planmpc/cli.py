@@ -33,17 +33,22 @@ from .errors import InputError
 
 EXIT_OK, EXIT_INTERNAL, EXIT_INPUT, EXIT_INFEASIBLE = 0, 1, 2, 3
 
-#: Command modules of :mod:`planmpc.commands`, in the order ``--help`` lists them.
-COMMAND_MODULES = (
-    "problem_cmds",
-    "plan",
-    "compare",
-    "simulate",
-    "bound",
-    "experiment",
-    "sweep",
-    "bench",
-)
+#: Each command and the module of :mod:`planmpc.commands` that registers it.
+COMMANDS = {
+    "problems": "problem_cmds",
+    "check": "problem_cmds",
+    "body": "problem_cmds",
+    "plan": "plan",
+    "compare": "compare",
+    "simulate": "simulate",
+    "bound": "bound",
+    "experiment": "experiment",
+    "demo": "experiment",
+    "sweep": "sweep",
+    "bench": "bench",
+}
+#: The command modules, in the order ``--help`` lists them.
+COMMAND_MODULES = tuple(dict.fromkeys(COMMANDS.values()))
 
 #: The main job, run by a bare ``planmpc``.
 DEFAULT_COMMAND = ("demo",)
@@ -95,8 +100,23 @@ def _add_common(p: argparse.ArgumentParser, *, top: bool) -> None:
     p.add_argument("-q", "--quiet", action="store_true", default=default, help="no progress messages on stderr")
 
 
-def build_parser() -> argparse.ArgumentParser:
-    """The argument parser of the ``planmpc`` command."""
+def named_command(argv: Sequence[str]) -> str | None:
+    """The command ``argv`` names (its first word that is not an option, if a known command), else None.
+
+    The top-level options take no values, so the first such word is the command.
+    """
+    word = next((a for a in argv if not a.startswith("-")), None)
+    return word if word in COMMANDS else None
+
+
+def build_parser(argv: Sequence[str] | None = None) -> argparse.ArgumentParser:
+    """The argument parser of the ``planmpc`` command.
+
+    With ``argv`` naming a command (:func:`named_command`), only that command's module is registered:
+    the other modules' imports are a tenth of a fresh process's start-up (about 10 ms) and a run of one
+    command parses nothing of theirs. Otherwise (no argv, ``--help``, no command, an unknown one, which
+    gets a did-you-mean from the full list) every command is.
+    """
     parser = _Parser(
         prog="planmpc",
         description="Motion planning and model predictive control of differential-drive mobile robots.",
@@ -104,7 +124,8 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument("--version", action=_VersionAction)
     _add_common(parser, top=True)
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
-    for name in COMMAND_MODULES:
+    command = None if argv is None else named_command(argv)
+    for name in COMMAND_MODULES if command is None else (COMMANDS[command],):
         importlib.import_module(f"planmpc.commands.{name}").register(sub)
     for p in sub.choices.values():
         _add_common(p, top=False)
@@ -145,8 +166,8 @@ def _showwarning_full(message: Any, category: type[Warning], filename: str, line
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of the ``planmpc`` command; returns the exit status."""
-    parser = build_parser()
     argv = list(sys.argv[1:] if argv is None else argv)
+    parser = build_parser(argv)
     try:
         args = _parse(parser, argv)
         if args.command is None:

@@ -196,3 +196,17 @@ def test_first_compile_is_announced_once(tmp_path, capsys, monkeypatch):
     monkeypatch.setattr(cc, "_LOADED", {})
     cc.compiled(fun, "the test function", 3)  # cached: no notice
     assert capsys.readouterr().err == ""
+
+def test_the_command_table_names_what_each_module_registers_and_one_command_builds_only_its_own():
+    from planmpc.cli import COMMANDS, build_parser, named_command
+
+    def registered(argv: list[str] | None) -> set[str]:
+        return set(build_parser(argv)._subparsers._group_actions[0].choices)  # type: ignore[union-attr]
+
+    assert registered(None) == set(COMMANDS)  # every command, as --help lists them
+    for command, module in COMMANDS.items():
+        assert named_command(["--debug", command, "--json"]) == command
+        # only the module that registers it, with all that module's commands
+        assert registered(["-q", command, "x"]) == {c for c, m in COMMANDS.items() if m == module}
+    assert named_command(["paper-course"]) is None and named_command(["--version"]) is None
+    assert registered([]) == registered(["plna"]) == set(COMMANDS)  # no command, an unknown one: the full list

@@ -3,7 +3,9 @@
 Each module defines ``register(sub)``, which adds its subparser(s) to the
 argparse sub-parsers object and sets ``func`` to a function of the parsed
 arguments returning the exit status. A command parses, calls one public
-function of the library and prints; it holds no logic of its own.
+function of the library and prints; it holds no logic of its own. A new
+command is also named in :data:`planmpc.cli.COMMANDS` (the module a run of
+that command imports).
 """
 
 from __future__ import annotations
