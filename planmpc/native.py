@@ -23,10 +23,10 @@ import os
 import shutil
 import subprocess
 import tempfile
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from pathlib import Path
 
-#: Compiler flags.
+#: Compiler flags (the CasADi-generated code's: large files, where -O3 costs compile time for little).
 CFLAGS = ("-O2", "-shared", "-fPIC")
 #: Suffix of the checksum file beside each library.
 CHECKSUM_SUFFIX = ".sha256"
@@ -88,23 +88,30 @@ def write_atomically(target: Path, data: bytes) -> None:
         raise
 
 
-def build(compiler: str, source: Path, target: Path) -> None:
-    """Compile ``source`` into ``target`` (and its checksum), both renamed into place."""
+def build(compiler: str, source: Path, target: Path, flags: Sequence[str] = CFLAGS) -> None:
+    """Compile ``source`` into ``target`` (and its checksum) with ``flags``, both renamed into place."""
     partial = source.with_suffix(".so")
-    subprocess.run([compiler, *CFLAGS, "-o", str(partial), str(source), "-lm"], check=True, capture_output=True, timeout=300)
+    subprocess.run([compiler, *flags, "-o", str(partial), str(source), "-lm"], check=True, capture_output=True, timeout=300)
     write_atomically(target.with_name(target.name + CHECKSUM_SUFFIX), (_sha256(partial) + "\n").encode("ascii"))
     os.replace(partial, target)
 
 
-def cached_library(name: str, source: bytes, compiler: str, salt: str = "", announce: Callable[[Path], None] | None = None) -> Path:
+def cached_library(
+    name: str,
+    source: bytes,
+    compiler: str,
+    salt: str = "",
+    announce: Callable[[Path], None] | None = None,
+    flags: Sequence[str] = CFLAGS,
+) -> Path:
     """The library built from C ``source``: ``<cache>/<name>-<hash>.so``, compiled first if not valid there.
 
-    The hash covers the source, the flags and ``salt`` (e.g. the code generator's
+    The hash covers the source, the ``flags`` and ``salt`` (e.g. the code generator's
     version). ``announce(directory)`` is called just before a compilation.
     Raises OSError or subprocess.SubprocessError when the build fails.
     """
     directory = cache_dir()
-    digest = hashlib.sha256(source + salt.encode() + " ".join(CFLAGS).encode()).hexdigest()[:16]
+    digest = hashlib.sha256(source + salt.encode() + " ".join(flags).encode()).hexdigest()[:16]
     target = directory / f"{name}-{digest}.so"
     if not is_valid_library(target):
         if announce is not None:
@@ -112,5 +119,5 @@ def cached_library(name: str, source: bytes, compiler: str, salt: str = "", anno
         with tempfile.TemporaryDirectory(dir=directory) as tmp:
             source_file = Path(tmp, f"{name}.c")
             source_file.write_bytes(source)
-            build(compiler, source_file, target)
+            build(compiler, source_file, target, flags)
     return target

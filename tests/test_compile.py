@@ -98,3 +98,16 @@ def test_processes_that_start_empty_share_one_cache(cache: Path) -> None:
     assert len(set(values)) == 1
     assert cc.is_valid_library(_library(cache))
     assert not [p for p in cache.iterdir() if p.name.startswith(".")]  # no temporary file left behind
+
+
+def test_the_flags_are_part_of_a_library_s_name_and_the_planner_s_passes_have_their_own(cache: Path) -> None:
+    from planmpc import native
+    from planmpc.planning import passes_c
+
+    compiler = native.find_compiler()
+    assert compiler is not None
+    source = b"double planmpc_probe(double x) { return 2.0 * x; }\n"
+    default = native.cached_library("probe", source, compiler)
+    tuned = native.cached_library("probe", source, compiler, flags=passes_c.CFLAGS)
+    assert default != tuned and default.exists() and tuned.exists()
+    assert passes_c.CFLAGS != native.CFLAGS and "-O3" in passes_c.CFLAGS
